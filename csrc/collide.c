@@ -1,0 +1,370 @@
+/*
+ * collide.c -- one collision of two agglomerates with the resolved DEM ("paper" mode):
+ * setup on the Coulomb orbit, midpoint integration, end criterion and fragments
+ * (physics.md section 7; time step of section 5).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+
+#include "internal.h"
+#include "vec.h"
+
+#define FAIL(code, ...)                                     \
+    do {                                                    \
+        snprintf(out->message, HYB_MSG_LEN, __VA_ARGS__);   \
+        status = (code);                                    \
+        goto done;                                          \
+    } while (0)
+
+static int all_finite(const double *a, size_t count, size_t *bad) {
+    for (size_t k = 0; k < count; k++)
+        if (!isfinite(a[k])) {
+            *bad = k;
+            return 0;
+        }
+    return 1;
+}
+
+static hyb_status check_body(const hyb_body *b, char name, const hyb_params *p, char *msg) {
+    size_t bad;
+    if (!b || b->n < 1 || !b->pos || !b->vel || !b->omega || !b->charge) {
+        snprintf(msg, HYB_MSG_LEN, "body %c: needs at least one particle and all arrays", name);
+        return HYB_ERR_INPUT;
+    }
+    const char *names[] = {"positions", "velocities", "angular velocities"};
+    const double *arrs[] = {b->pos, b->vel, b->omega};
+    for (int k = 0; k < 3; k++)
+        if (!all_finite(arrs[k], 3 * (size_t)b->n, &bad)) {
+            snprintf(msg, HYB_MSG_LEN, "body %c: %s of particle %zu are not finite", name,
+                     names[k], bad / 3);
+            return HYB_ERR_INPUT;
+        }
+    if (!all_finite(b->charge, (size_t)b->n, &bad)) {
+        snprintf(msg, HYB_MSG_LEN, "body %c: charge of particle %zu is not finite", name, bad);
+        return HYB_ERR_INPUT;
+    }
+    if (b->n_contacts < 0 || (b->n_contacts > 0 && (!b->pairs || !b->springs))) {
+        snprintf(msg, HYB_MSG_LEN, "body %c: contact arrays missing", name);
+        return HYB_ERR_INPUT;
+    }
+    for (int c = 0; c < b->n_contacts; c++) {
+        int i = b->pairs[2 * c], j = b->pairs[2 * c + 1];
+        if (i < 0 || j < 0 || i >= b->n || j >= b->n || i == j) {
+            snprintf(msg, HYB_MSG_LEN, "body %c: contact %d names invalid particles (%d, %d)",
+                     name, c, i, j);
+            return HYB_ERR_INPUT;
+        }
+    }
+    if (!all_finite(b->springs, HYB_SPRING_LEN * (size_t)b->n_contacts, &bad)) {
+        snprintf(msg, HYB_MSG_LEN, "body %c: spring of contact %zu is not finite", name,
+                 bad / HYB_SPRING_LEN);
+        return HYB_ERR_INPUT;
+    }
+    /* particles may touch (xi > 0) but not overlap grossly */
+    double rmin = 1.0 - p->max_initial_overlap;
+    for (int i = 0; i < b->n; i++)
+        for (int j = i + 1; j < b->n; j++) {
+            double d[3] = {b->pos[3 * i] - b->pos[3 * j], b->pos[3 * i + 1] - b->pos[3 * j + 1],
+                           b->pos[3 * i + 2] - b->pos[3 * j + 2]};
+            double r = v3_norm(d);
+            if (r < rmin) {
+                snprintf(msg, HYB_MSG_LEN,
+                         "body %c: particles %d and %d overlap by %g d (more than %g)", name, i,
+                         j, 1.0 - r, p->max_initial_overlap);
+                return HYB_ERR_INPUT;
+            }
+        }
+    return HYB_OK;
+}
+
+static int check_rotation(const double *R) {
+    size_t bad;
+    if (!all_finite(R, 9, &bad)) return 0;
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            double s = 0.0;
+            for (int c = 0; c < 3; c++) s += R[3 * a + c] * R[3 * b + c];
+            if (fabs(s - (a == b)) > 1e-9) return 0;
+        }
+    double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+                 R[2] * (R[3] * R[7] - R[4] * R[6]);
+    return det > 0.0;
+}
+
+static double extent(const hyb_body *b) { /* section 1: rho = max |x_k| + R */
+    double r = 0.0;
+    for (int k = 0; k < b->n; k++) {
+        double x = v3_norm(b->pos + 3 * k);
+        if (x > r) r = x;
+    }
+    return r + HYB_R;
+}
+
+static double total_charge(const hyb_body *b) {
+    double q = 0.0;
+    for (int k = 0; k < b->n; k++) q += b->charge[k];
+    return q;
+}
+
+typedef struct {
+    int i, j;
+    double s[HYB_SPRING_LEN];
+} pair_rec;
+
+static int cmp_pair(const void *x, const void *y) {
+    const pair_rec *a = x, *b = y;
+    if (a->i != b->i) return a->i < b->i ? -1 : 1;
+    return (a->j > b->j) - (a->j < b->j);
+}
+
+/* Place body b (offset `off` in the workspace) rotated by R at CoM X moving with V. */
+static void place(hyb_ws *w, const hyb_body *b, int off, const double R[9], const double X[3],
+                  const double V[3], int origin) {
+    const int n = w->n;
+    for (int k = 0; k < b->n; k++) {
+        double x[3], v[3], om[3];
+        m3_apply(R, b->pos + 3 * k, x);
+        m3_apply(R, b->vel + 3 * k, v);
+        m3_apply(R, b->omega + 3 * k, om);
+        for (int a = 0; a < 3; a++) {
+            w->u[a * n + off + k] = X[a] + x[a];
+            w->u[(3 + a) * n + off + k] = V[a] + v[a];
+            w->u[(6 + a) * n + off + k] = om[a];
+        }
+        w->q[off + k] = b->charge[k];
+        w->origin[off + k] = origin;
+    }
+}
+
+/* Internal contacts of both bodies -> the workspace's sorted spring list, springs rotated
+ * with their body (section 1).  Swapping (i, j) negates xi_t only (section 3 geometry). */
+static hyb_status load_contacts(hyb_ws *w, const hyb_body *a, const hyb_body *b,
+                                const hyb_setup *s, char *msg) {
+    int m = a->n_contacts + b->n_contacts;
+    if (m == 0) return HYB_OK;
+    pair_rec *rec = malloc((size_t)m * sizeof *rec);
+    if (!rec) {
+        snprintf(msg, HYB_MSG_LEN, "out of memory");
+        return HYB_ERR_NOMEM;
+    }
+    int c = 0;
+    const hyb_body *bodies[2] = {a, b};
+    const double *rots[2] = {s->rot_a, s->rot_b};
+    for (int k = 0; k < 2; k++) {
+        int off = k ? a->n : 0;
+        for (int q = 0; q < bodies[k]->n_contacts; q++, c++) {
+            int i = bodies[k]->pairs[2 * q] + off, j = bodies[k]->pairs[2 * q + 1] + off;
+            const double *src = bodies[k]->springs + (size_t)q * HYB_SPRING_LEN;
+            double sgn = 1.0;
+            if (i > j) {
+                int t = i; i = j; j = t;
+                sgn = -1.0;
+            }
+            rec[c].i = i;
+            rec[c].j = j;
+            m3_apply(rots[k], src, rec[c].s);
+            m3_apply(rots[k], src + 3, rec[c].s + 3);
+            rec[c].s[6] = src[6];
+            for (int d = 0; d < 3; d++) rec[c].s[d] *= sgn;
+        }
+    }
+    qsort(rec, (size_t)m, sizeof *rec, cmp_pair);
+    for (int q = 1; q < m; q++)
+        if (rec[q].i == rec[q - 1].i && rec[q].j == rec[q - 1].j) {
+            snprintf(msg, HYB_MSG_LEN, "contact (%d, %d) is listed twice", rec[q].i, rec[q].j);
+            free(rec);
+            return HYB_ERR_INPUT;
+        }
+    if (!hyb_ws_reserve(w, m)) {
+        free(rec);
+        snprintf(msg, HYB_MSG_LEN, "out of memory");
+        return HYB_ERR_NOMEM;
+    }
+    for (int q = 0; q < m; q++) {
+        w->ci[q] = rec[q].i;
+        w->cj[q] = rec[q].j;
+        memcpy(w->sp + (size_t)q * HYB_SPRING_LEN, rec[q].s, sizeof rec[q].s);
+    }
+    w->nc = m;
+    free(rec);
+    return HYB_OK;
+}
+
+static void trace_row(const hyb_ws *w, const hyb_params *p, const hyb_setup *s,
+                      hyb_result *out, double t, double dt) {
+    if (!s->trace || out->n_trace >= s->trace_capacity) return;
+    double *row = s->trace + (size_t)out->n_trace * HYB_TRACE_COLS;
+    row[0] = t;
+    hyb_ws_energies(w, p, row + 1);
+    hyb_ws_momenta(w, row + 6, row + 9);
+    int touching = 0;
+    const int n = w->n;
+    for (int c = 0; c < w->nc; c++) {
+        int i = w->ci[c], j = w->cj[c];
+        double r[3] = {w->u[i] - w->u[j], w->u[n + i] - w->u[n + j],
+                       w->u[2 * n + i] - w->u[2 * n + j]};
+        touching += v3_norm(r) < 1.0;
+    }
+    row[12] = touching;
+    row[13] = dt;
+    out->n_trace++;
+}
+
+static int touching_between_bodies(const hyb_ws *w) {
+    const int n = w->n;
+    for (int c = 0; c < w->nc; c++) {
+        int i = w->ci[c], j = w->cj[c];
+        if (w->origin[i] == w->origin[j]) continue;
+        double r[3] = {w->u[i] - w->u[j], w->u[n + i] - w->u[n + j],
+                       w->u[2 * n + i] - w->u[2 * n + j]};
+        if (v3_norm(r) < 1.0) return 1;
+    }
+    return 0;
+}
+
+hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b,
+                       const hyb_setup *s, hyb_result *out) {
+    if (!out) return HYB_ERR_INPUT;
+    gsl_set_error_handler_off(); /* GSL reports through return codes, never aborts */
+    hyb_status status = HYB_OK;
+    hyb_ws w;
+    memset(&w, 0, sizeof w);
+    out->message[0] = '\0';
+    out->n_trace = 0;
+    out->capped = 0;
+    if ((status = hyb_params_check(p, out->message)) != HYB_OK) return status;
+    if ((status = check_body(a, 'a', p, out->message)) != HYB_OK) return status;
+    if ((status = check_body(b, 'b', p, out->message)) != HYB_OK) return status;
+    if (!s) FAIL(HYB_ERR_INPUT, "setup is NULL");
+    if (!(isfinite(s->v) && s->v >= 0)) FAIL(HYB_ERR_INPUT, "free speed v = %g is invalid", s->v);
+    if (!(isfinite(s->b) && s->b >= 0))
+        FAIL(HYB_ERR_INPUT, "impact parameter b = %g is invalid", s->b);
+    if (!check_rotation(s->rot_a) || !check_rotation(s->rot_b))
+        FAIL(HYB_ERR_INPUT, "rotations must be proper orthogonal 3x3 matrices");
+    if (s->max_steps < 0 || s->trace_every < 0 || (s->trace_every > 0 && !s->trace))
+        FAIL(HYB_ERR_INPUT, "invalid step limit or trace settings");
+    if (!out->pos || !out->vel || !out->omega || !out->label || out->contact_capacity < 0 ||
+        (out->contact_capacity > 0 && (!out->pairs || !out->springs)))
+        FAIL(HYB_ERR_INPUT, "output arrays missing");
+
+    /* setup (section 7) */
+    const int n = a->n + b->n;
+    const double Ma = a->n, Mb = b->n, Mt = Ma + Mb, m_red = Ma * Mb / Mt;
+    const double Qa = total_charge(a), Qb = total_charge(b);
+    const double rho = fmax(extent(a), extent(b));
+    const double d_init = p->d_init_factor * rho;
+    const double disc = s->v * s->v - 2.0 * Qa * Qb / (m_red * d_init);
+    out->d_init = d_init;
+    if (!(disc > 0.0))
+        FAIL(HYB_ERR_NO_COLLISION,
+             "Coulomb barrier: v = %g cannot bring charges %g and %g to d_init = %g", s->v, Qa,
+             Qb, d_init);
+    const double v_init = sqrt(disc), v_perp = s->b * s->v / d_init;
+    out->v_init = v_init;
+    if (v_perp > v_init)
+        FAIL(HYB_ERR_INPUT,
+             "impact parameter b = %g too large: the orbit does not reach d_init = %g", s->b,
+             d_init);
+    const double v_rad = sqrt(v_init * v_init - v_perp * v_perp);
+    if (!hyb_ws_alloc(&w, n, 8 * n + 16)) FAIL(HYB_ERR_NOMEM, "out of memory (n = %d)", n);
+    /* relative position r = X_b - X_a along +x, relative velocity inward with v_perp along +y;
+     * both in the two-body CoM frame */
+    const double r_rel[3] = {d_init, 0.0, 0.0}, u_rel[3] = {-v_rad, v_perp, 0.0};
+    double Xa[3], Xb[3], Va[3], Vb[3];
+    for (int c = 0; c < 3; c++) {
+        Xa[c] = -Mb / Mt * r_rel[c];
+        Xb[c] = Ma / Mt * r_rel[c];
+        Va[c] = -Mb / Mt * u_rel[c];
+        Vb[c] = Ma / Mt * u_rel[c];
+    }
+    place(&w, a, 0, s->rot_a, Xa, Va, 0);
+    place(&w, b, a->n, s->rot_b, Xb, Vb, 1);
+    if ((status = load_contacts(&w, a, b, s, out->message)) != HYB_OK) goto done;
+
+    hyb_ws_energies(&w, p, out->energy_initial);
+    hyb_ws_momenta(&w, out->momentum_initial, out->angmom_initial);
+    w.max_overlap = 0.0;
+    out->first_contact_time = NAN;
+    out->recede_time = NAN;
+    out->dt_min = p->dt_max;
+
+    const double t_cap = p->t_cap_factor * d_init / v_init;
+    double t = 0.0, t_quiet = -1.0;
+    long steps = 0;
+    if (s->trace_every > 0) {
+        double g0;
+        if (!hyb_candidates_build(&w, p->dt_max, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
+        trace_row(&w, p, s, out, 0.0, 0.0);
+    }
+    for (;;) {
+        double g_max;
+        if (!hyb_candidates_build(&w, p->dt_max, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
+        /* section 5: dt = min(t_c(g_max) / n_c, dt_max) */
+        double dt = fmin(hyb_contact_time(p, g_max) / p->steps_per_contact, p->dt_max);
+        if (dt < out->dt_min) out->dt_min = dt;
+        hyb_midpoint_step(&w, p, dt);
+        hyb_candidates_finish_step(&w, p, dt);
+        t += dt;
+        steps++;
+        size_t bad;
+        if (!all_finite(w.u, 9 * (size_t)n, &bad))
+            FAIL(HYB_ERR_NUMERIC, "non-finite state of particle %zu at t = %g (step %ld)",
+                 bad % (size_t)n, t, steps);
+        int nf = hyb_fragments(&w);
+        if (isnan(out->first_contact_time) && touching_between_bodies(&w))
+            out->first_contact_time = t;
+        if (isnan(out->recede_time)) {
+            if (nf > 1) {
+                if (hyb_fragments_receding(&w)) out->recede_time = t;
+            } else if (hyb_fragment_max_temperature(&w, 0) < p->temperature) {
+                if (t_quiet < 0) t_quiet = t;
+                if (t - t_quiet >= p->temperature_window) out->recede_time = t;
+            } else {
+                t_quiet = -1.0;
+            }
+        }
+        if (s->trace_every > 0 && steps % s->trace_every == 0) trace_row(&w, p, s, out, t, dt);
+        if (!isnan(out->recede_time) && t >= p->end_factor * out->recede_time) break;
+        if (t >= t_cap) {
+            out->capped = 1;
+            break;
+        }
+        if (s->max_steps > 0 && steps >= s->max_steps) {
+            out->capped = 2;
+            break;
+        }
+    }
+
+    /* outputs: final state, fragments, touching pairs with their springs */
+    out->steps = steps;
+    out->simulated_time = t;
+    out->max_overlap = w.max_overlap;
+    out->n_fragments = w.nfrag;
+    hyb_ws_energies(&w, p, out->energy_final);
+    hyb_ws_momenta(&w, out->momentum_final, out->angmom_final);
+    for (int k = 0; k < n; k++) {
+        for (int c = 0; c < 3; c++) {
+            out->pos[3 * k + c] = w.u[c * n + k];
+            out->vel[3 * k + c] = w.u[(3 + c) * n + k];
+            out->omega[3 * k + c] = w.u[(6 + c) * n + k];
+        }
+        out->label[k] = w.label[k];
+    }
+    if (w.nc > out->contact_capacity)
+        FAIL(HYB_ERR_CAPACITY, "%d contacts at the end, capacity %d", w.nc,
+             out->contact_capacity);
+    out->n_contacts = w.nc;
+    for (int c = 0; c < w.nc; c++) {
+        out->pairs[2 * c] = w.ci[c];
+        out->pairs[2 * c + 1] = w.cj[c];
+        memcpy(out->springs + (size_t)c * HYB_SPRING_LEN, w.sp + (size_t)c * HYB_SPRING_LEN,
+               HYB_SPRING_LEN * sizeof(double));
+    }
+done:
+    hyb_ws_free(&w);
+    return status;
+}

@@ -1,0 +1,119 @@
+/*
+ * contacts.c -- the per-pair contact history (physics.md section 3, "Contact lifecycle").
+ *
+ * At the start of a step the candidate pairs are those with |r_ij| - d < |v_ij| dt_max; each
+ * keeps its spring from the previous step (a merge of two lists sorted by (i, j)) or starts
+ * at zero.  After the step, pairs with xi <= 0 are dropped and the springs of the others are
+ * projected onto the new tangent plane.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+#include "vec.h"
+
+static int grow(void **ptr, size_t elem, int cap) {
+    void *q = realloc(*ptr, elem * (size_t)cap);
+    if (!q) return 0;
+    *ptr = q;
+    return 1;
+}
+
+int hyb_ws_reserve(hyb_ws *w, int cap) {
+    if (cap <= w->cap) return 1;
+    size_t s = HYB_SPRING_LEN * sizeof(double);
+    if (!grow((void **)&w->ci, sizeof(int), cap) || !grow((void **)&w->cj, sizeof(int), cap) ||
+        !grow((void **)&w->ci_new, sizeof(int), cap) ||
+        !grow((void **)&w->cj_new, sizeof(int), cap) || !grow((void **)&w->sp, s, cap) ||
+        !grow((void **)&w->sp0, s, cap) || !grow((void **)&w->dsp, s, cap) ||
+        !grow((void **)&w->sp_new, s, cap) || !grow((void **)&w->vmid, s, cap) ||
+        !grow((void **)&w->fnmid, sizeof(double), cap))
+        return 0;
+    w->cap = cap;
+    return 1;
+}
+
+int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max) {
+    const int n = w->n;
+    const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
+    const double *vx = w->u + 3 * n, *vy = w->u + 4 * n, *vz = w->u + 5 * n;
+    /* cheap superset: |v_ij| <= 2 max|v_k|, so pairs farther than 1 + 2 vmax dt_max can go */
+    double vmax2 = 0.0;
+    for (int k = 0; k < n; k++) {
+        double v2 = vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k];
+        if (v2 > vmax2) vmax2 = v2;
+    }
+    double cut = 1.0 + 2.0 * sqrt(vmax2) * dt_max;
+    double cut2 = cut * cut;
+    int m = 0, old = 0;
+    double g = 0.0;
+    for (int i = 0; i < n - 1; i++) {
+        for (int j = i + 1; j < n; j++) {
+            double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+            double r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 >= cut2) continue;
+            double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+            double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
+            if (sqrt(r2) - 1.0 >= vrel * dt_max) continue;
+            if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
+            w->ci_new[m] = i;
+            w->cj_new[m] = j;
+            double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
+            /* carry the spring of this pair over from the previous list (both sorted) */
+            while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
+            if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
+                memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
+            else
+                memset(s, 0, HYB_SPRING_LEN * sizeof(double));
+            if (vrel > g) g = vrel;
+            m++;
+        }
+    }
+    /* swap the new list in */
+    int *ti = w->ci; w->ci = w->ci_new; w->ci_new = ti;
+    int *tj = w->cj; w->cj = w->cj_new; w->cj_new = tj;
+    double *ts = w->sp; w->sp = w->sp_new; w->sp_new = ts;
+    w->nc = m;
+    *g_max = g;
+    return 1;
+}
+
+/* Project a vector onto the plane normal to the unit vector n. */
+static inline void project(double *xi, const double n[3]) {
+    double c = v3_dot(xi, n);
+    for (int a = 0; a < 3; a++) xi[a] -= c * n[a];
+}
+
+void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt) {
+    const int n = w->n;
+    const double *u = w->u;
+    int m = 0;
+    for (int c = 0; c < w->nc; c++) {
+        int i = w->ci[c], j = w->cj[c];
+        double r_ij[3] = {u[i] - u[j], u[n + i] - u[n + j], u[2 * n + i] - u[2 * n + j]};
+        double r = v3_norm(r_ij);
+        if (!(r < 1.0)) continue; /* separated: the spring is deleted */
+        double nrm[3] = {r_ij[0] / r, r_ij[1] / r, r_ij[2] / r};
+        double *s = w->sp + (size_t)c * HYB_SPRING_LEN;
+        project(s, nrm);
+        project(s + 3, nrm);
+        if (p->classic_sds) {
+            /* springs are not ODE state: xi <- proj(xi) + v_X(t + dt/2) dt, then reset */
+            const double *v = w->vmid + (size_t)c * HYB_SPRING_LEN;
+            double f_n = w->fnmid[c];
+            for (int a = 0; a < HYB_SPRING_LEN; a++) s[a] += v[a] * dt;
+            hyb_slider_reset(p->k_t, p->gamma_t, p->mu_t * f_n, 3, s, v);
+            hyb_slider_reset(p->k_r, p->gamma_r, p->mu_r * f_n, 3, s + 3, v + 3);
+            hyb_slider_reset(p->k_s, p->gamma_s, p->mu_s * f_n * p->torsion_length, 1, s + 6,
+                             v + 6);
+        }
+        if (m != c) {
+            w->ci[m] = i;
+            w->cj[m] = j;
+            memcpy(w->sp + (size_t)m * HYB_SPRING_LEN, s, HYB_SPRING_LEN * sizeof(double));
+        }
+        m++;
+    }
+    w->nc = m;
+}

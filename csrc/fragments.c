@@ -1,0 +1,101 @@
+/*
+ * fragments.c -- the agglomerates during and after a collision: connected components of the
+ * contact graph (xi > 0), their centres of mass, the receding test and the temperature of
+ * one fragment in its co-moving, co-rotating frame (physics.md sections 6-7).
+ */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+#include "vec.h"
+
+static int find(int *parent, int k) {
+    while (parent[k] != k) {
+        parent[k] = parent[parent[k]];
+        k = parent[k];
+    }
+    return k;
+}
+
+int hyb_fragments(hyb_ws *w) {
+    const int n = w->n;
+    const double *u = w->u;
+    for (int k = 0; k < n; k++) w->parent[k] = k;
+    for (int c = 0; c < w->nc; c++) {
+        int i = w->ci[c], j = w->cj[c];
+        double r_ij[3] = {u[i] - u[j], u[n + i] - u[n + j], u[2 * n + i] - u[2 * n + j]};
+        if (!(v3_norm(r_ij) < 1.0)) continue;
+        int a = find(w->parent, i), b = find(w->parent, j);
+        if (a != b) w->parent[a > b ? a : b] = a < b ? a : b;
+    }
+    /* labels in order of each fragment's smallest particle index */
+    int nf = 0;
+    for (int k = 0; k < n; k++) {
+        int r = find(w->parent, k);
+        w->label[k] = (r == k) ? nf++ : w->label[r];
+    }
+    w->nfrag = nf;
+    memset(w->frag, 0, 7 * (size_t)nf * sizeof(double));
+    for (int k = 0; k < n; k++) {
+        double *f = w->frag + 7 * (size_t)w->label[k];
+        f[0] += 1.0;
+        for (int a = 0; a < 3; a++) {
+            f[1 + a] += u[a * n + k];
+            f[4 + a] += u[(3 + a) * n + k];
+        }
+    }
+    for (int f = 0; f < nf; f++)
+        for (int a = 1; a < 7; a++) w->frag[7 * f + a] /= w->frag[7 * f];
+    return nf;
+}
+
+int hyb_fragments_receding(const hyb_ws *w) {
+    for (int f = 0; f < w->nfrag; f++) {
+        const double *a = w->frag + 7 * f;
+        for (int g = f + 1; g < w->nfrag; g++) {
+            const double *b = w->frag + 7 * g;
+            double s = 0.0;
+            for (int c = 1; c < 4; c++) s += (a[c] - b[c]) * (a[c + 3] - b[c + 3]);
+            if (!(s > 0.0)) return 0;
+        }
+    }
+    return 1;
+}
+
+double hyb_fragment_max_temperature(const hyb_ws *w, int f) {
+    const int n = w->n;
+    const double *u = w->u, *fr = w->frag + 7 * f;
+    /* angular momentum and inertia tensor about the fragment's CoM (section 1) */
+    double L[3] = {0, 0, 0}, I[9] = {0};
+    for (int k = 0; k < n; k++) {
+        if (w->label[k] != f) continue;
+        double s[3], dv[3], sxv[3];
+        for (int a = 0; a < 3; a++) {
+            s[a] = u[a * n + k] - fr[1 + a];
+            dv[a] = u[(3 + a) * n + k] - fr[4 + a];
+        }
+        v3_cross(s, dv, sxv);
+        double s2 = v3_dot(s, s);
+        for (int a = 0; a < 3; a++) {
+            L[a] += sxv[a] + HYB_I_P * u[(6 + a) * n + k];
+            for (int b = 0; b < 3; b++) I[3 * a + b] += (a == b ? s2 + HYB_I_P : 0.0) - s[a] * s[b];
+        }
+    }
+    double Iinv[9], Om[3];
+    if (!m3_inverse(I, Iinv)) return INFINITY;
+    m3_apply(Iinv, L, Om);
+    double tmax = 0.0;
+    for (int k = 0; k < n; k++) {
+        if (w->label[k] != f) continue;
+        double s[3], oxs[3], e = 0.0;
+        for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
+        v3_cross(Om, s, oxs);
+        for (int a = 0; a < 3; a++) {
+            double dv = u[(3 + a) * n + k] - fr[4 + a] - oxs[a];
+            double dw = u[(6 + a) * n + k] - Om[a];
+            e += 0.5 * dv * dv + 0.5 * HYB_I_P * dw * dw;
+        }
+        if (e > tmax) tmax = e;
+    }
+    return tmax;
+}

@@ -1,0 +1,70 @@
+/* internal.h -- the collision workspace shared by the core's translation units (not public). */
+#ifndef HYB_INTERNAL_H
+#define HYB_INTERNAL_H
+
+#include "hyb.h"
+
+#define HYB_R 0.5          /* particle radius [d] (physics.md section 0) */
+#define HYB_R_EFF 0.25     /* effective radius of two equal spheres */
+#define HYB_M_EFF 0.5      /* effective mass of two equal spheres */
+#define HYB_I_P 0.1        /* moment of inertia of one sphere, (2/5) m R^2 */
+
+/*
+ * Workspace of one collision; allocated once in hyb_collide, nothing allocated per step
+ * except the rare growth of the contact arrays.
+ * State u: 9 blocks of n doubles (struct of arrays): x, y, z, vx, vy, vz, wx, wy, wz.
+ * Contacts: candidate pairs (i < j) of the current step, sorted by (i, j), each with a
+ * spring state of HYB_SPRING_LEN doubles (physics.md section 3).
+ */
+typedef struct {
+    int n;
+    double *u, *u0, *du;
+    double *q;
+    int *origin;           /* 0 for particles of body a, 1 for body b */
+    int nc, cap;           /* candidate pairs and capacity */
+    int *ci, *cj;
+    double *sp, *sp0, *dsp;
+    double *vmid;          /* per candidate: v_t, v_r, w_s at the last evaluation */
+    double *fnmid;         /* per candidate: clamped F_n at the last evaluation */
+    int *ci_new, *cj_new;  /* scratch for rebuilding the candidate list */
+    double *sp_new;
+    int *parent, *label;   /* fragments (connected components of the contact graph) */
+    int nfrag;
+    double *frag;          /* per fragment: M, X (3), V (3) */
+    double max_overlap;
+} hyb_ws;
+
+/* contact.c: the force laws of one touching pair (sections 2-3).  Returns the overlap xi;
+ * outputs are zero when xi <= 0.  F_i is the force on i (on j: -F_i). */
+double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double v_ij[3],
+                        const double w_i[3], const double w_j[3], const double *spring,
+                        double F_i[3], double T_i[3], double T_j[3], double *dspring,
+                        double *vrel, double *fn);
+
+/* coulomb.c (section 4, first bullet) */
+void hyb_coulomb_forces(int n, const double *x, const double *y, const double *z,
+                        const double *q, double *fx, double *fy, double *fz);
+double hyb_coulomb_energy(int n, const double *x, const double *y, const double *z,
+                          const double *q);
+
+/* contacts.c: candidate list and spring history (section 3, contact lifecycle) */
+int hyb_ws_reserve(hyb_ws *w, int cap);
+/* workspace.c */
+int hyb_ws_alloc(hyb_ws *w, int n, int cap);
+void hyb_ws_free(hyb_ws *w);
+int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max);
+void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt);
+
+/* integrate.c: forces and the explicit midpoint step (section 5) */
+void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp, double *du,
+              double *dsp);
+void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt);
+void hyb_ws_energies(const hyb_ws *w, const hyb_params *p, double e[HYB_N_ENERGY]);
+void hyb_ws_momenta(const hyb_ws *w, double P[3], double L[3]);
+
+/* fragments.c (section 7) */
+int hyb_fragments(hyb_ws *w);
+int hyb_fragments_receding(const hyb_ws *w);
+double hyb_fragment_max_temperature(const hyb_ws *w, int f);
+
+#endif

@@ -1,0 +1,93 @@
+/* params.c -- default parameters (physics.md Table 1 and the Choices of sections 2-7),
+ * their validation, the contact-time law, and version strings. */
+#include <math.h>
+#include <stdio.h>
+
+#include "internal.h"
+
+#ifndef HYB_BUILD_HASH
+#define HYB_BUILD_HASH "unknown"
+#endif
+
+void hyb_params_default(hyb_params *p) {
+    p->k_n = 5e5;
+    p->gamma_n = 2e3;
+    p->k_t = 2.4e3;
+    p->gamma_t = 40.0;
+    p->mu_t = 1.0;
+    p->k_r = 4.6e3;
+    p->gamma_r = 240.0;
+    p->mu_r = 1.0;
+    p->k_s = 1.2e3;
+    p->gamma_s = 15.0;
+    p->mu_s = 0.25;
+    p->rolling_radius = HYB_R_EFF; /* section 3 Choice: R_r = R_eff */
+    p->torsion_length = 1.0;       /* section 3 Choice: l_s = d */
+    p->dt_max = 1e-3;
+    p->steps_per_contact = 50.0;   /* section 5 Choice: n_c = 50 */
+    p->tc_coeff = 0.0179;          /* section 2: t_c ~= 0.0179 g^-0.192 */
+    p->tc_exponent = -0.192;
+    p->d_init_factor = 10.0;
+    p->end_factor = 2.0;           /* section 7 Choice */
+    p->t_cap_factor = 20.0;
+    p->temperature = 1e-3;
+    p->temperature_window = 0.2;   /* section 6 Choice */
+    p->max_initial_overlap = 0.1;
+    p->classic_sds = 0;
+}
+
+#define CHECK(cond, name, val)                                                         \
+    do {                                                                               \
+        if (!(cond)) {                                                                 \
+            if (msg) snprintf(msg, HYB_MSG_LEN, "parameter %s = %g is invalid (%s)", name, \
+                              (double)(val), #cond);                                   \
+            return HYB_ERR_INPUT;                                                      \
+        }                                                                              \
+    } while (0)
+
+hyb_status hyb_params_check(const hyb_params *p, char *msg) {
+    if (!p) {
+        if (msg) snprintf(msg, HYB_MSG_LEN, "params is NULL");
+        return HYB_ERR_INPUT;
+    }
+    CHECK(isfinite(p->k_n) && p->k_n > 0, "k_n", p->k_n);
+    CHECK(isfinite(p->gamma_n) && p->gamma_n >= 0, "gamma_n", p->gamma_n);
+    CHECK(isfinite(p->k_t) && p->k_t > 0, "k_t", p->k_t);
+    CHECK(isfinite(p->gamma_t) && p->gamma_t > 0, "gamma_t", p->gamma_t);
+    CHECK(isfinite(p->mu_t) && p->mu_t >= 0, "mu_t", p->mu_t);
+    CHECK(isfinite(p->k_r) && p->k_r > 0, "k_r", p->k_r);
+    CHECK(isfinite(p->gamma_r) && p->gamma_r > 0, "gamma_r", p->gamma_r);
+    CHECK(isfinite(p->mu_r) && p->mu_r >= 0, "mu_r", p->mu_r);
+    CHECK(isfinite(p->k_s) && p->k_s > 0, "k_s", p->k_s);
+    CHECK(isfinite(p->gamma_s) && p->gamma_s > 0, "gamma_s", p->gamma_s);
+    CHECK(isfinite(p->mu_s) && p->mu_s >= 0, "mu_s", p->mu_s);
+    CHECK(isfinite(p->rolling_radius) && p->rolling_radius > 0, "rolling_radius",
+          p->rolling_radius);
+    CHECK(isfinite(p->torsion_length) && p->torsion_length >= 0, "torsion_length",
+          p->torsion_length);
+    CHECK(isfinite(p->dt_max) && p->dt_max > 0, "dt_max", p->dt_max);
+    CHECK(isfinite(p->steps_per_contact) && p->steps_per_contact >= 1, "steps_per_contact",
+          p->steps_per_contact);
+    CHECK(isfinite(p->tc_coeff) && p->tc_coeff > 0, "tc_coeff", p->tc_coeff);
+    CHECK(isfinite(p->tc_exponent) && p->tc_exponent <= 0, "tc_exponent", p->tc_exponent);
+    CHECK(isfinite(p->d_init_factor) && p->d_init_factor >= 2, "d_init_factor",
+          p->d_init_factor);
+    CHECK(isfinite(p->end_factor) && p->end_factor >= 1, "end_factor", p->end_factor);
+    CHECK(isfinite(p->t_cap_factor) && p->t_cap_factor > 0, "t_cap_factor", p->t_cap_factor);
+    CHECK(isfinite(p->temperature) && p->temperature > 0, "temperature", p->temperature);
+    CHECK(isfinite(p->temperature_window) && p->temperature_window >= 0, "temperature_window",
+          p->temperature_window);
+    CHECK(isfinite(p->max_initial_overlap) && p->max_initial_overlap > 0 &&
+              p->max_initial_overlap < 0.5,
+          "max_initial_overlap", p->max_initial_overlap);
+    CHECK(p->classic_sds == 0 || p->classic_sds == 1, "classic_sds", p->classic_sds);
+    return HYB_OK;
+}
+
+double hyb_contact_time(const hyb_params *p, double g) {
+    if (!(g > 0.0)) return INFINITY;
+    return p->tc_coeff * pow(g, p->tc_exponent);
+}
+
+const char *hyb_version(void) { return HYB_VERSION; }
+const char *hyb_build_hash(void) { return HYB_BUILD_HASH; }

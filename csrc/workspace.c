@@ -1,0 +1,33 @@
+/* workspace.c -- allocation of the collision workspace (once per call, never per step). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+
+void hyb_ws_free(hyb_ws *w) {
+    void *ptrs[] = {w->u,  w->u0,     w->du,     w->q,      w->origin, w->ci,   w->cj,
+                    w->sp, w->sp0,    w->dsp,    w->vmid,   w->fnmid,  w->ci_new,
+                    w->cj_new, w->sp_new, w->parent, w->label, w->frag};
+    for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++) free(ptrs[k]);
+    memset(w, 0, sizeof *w);
+}
+
+int hyb_ws_alloc(hyb_ws *w, int n, int cap) {
+    memset(w, 0, sizeof *w);
+    w->n = n;
+    size_t nu = 9 * (size_t)n;
+    w->u = calloc(nu, sizeof(double));
+    w->u0 = calloc(nu, sizeof(double));
+    w->du = calloc(nu, sizeof(double));
+    w->q = calloc((size_t)n, sizeof(double));
+    w->origin = calloc((size_t)n, sizeof(int));
+    w->parent = calloc((size_t)n, sizeof(int));
+    w->label = calloc((size_t)n, sizeof(int));
+    w->frag = calloc(7 * (size_t)n, sizeof(double));
+    if (!w->u || !w->u0 || !w->du || !w->q || !w->origin || !w->parent || !w->label ||
+        !w->frag || !hyb_ws_reserve(w, cap < 16 ? 16 : cap)) {
+        hyb_ws_free(w);
+        return 0;
+    }
+    return 1;
+}

@@ -1,0 +1,107 @@
+"""Physical and numerical parameters of a collision (physics.md Table 1, sections 2-7).
+
+Everything is in the natural units of physics.md section 0: particle diameter d = 1, particle
+mass m = 1, reference charge q_ref = 1, time tau = sqrt(m d^3 / q_ref^2).  ``SI`` holds the
+conversion factors of section 0 for outputs that want SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+#: Natural units in SI (physics.md section 0 and Table 1).
+SI = {
+    "time_s": 2.38e-3,  # tau
+    "velocity_m_per_s": 0.042,  # d / tau
+    "energy_J": 2.30e-12,  # m d^2 / tau^2
+    "year_tau": 1.33e10,  # one year (the orbital period t_L) in tau
+}
+
+
+#: fields that must be strictly positive (the others only non-negative), and lower bounds
+_POSITIVE = frozenset(
+    "k_n k_t gamma_t k_r gamma_r k_s gamma_s rolling_radius dt_max contact_time_coeff "
+    "t_cap_factor temperature max_initial_overlap".split()
+)
+_LOWER = {"steps_per_contact": 1.0, "d_init_factor": 2.0, "end_factor": 1.0}
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Contact laws and integration settings of the collision core.
+
+    Attributes (natural units)
+    --------------------------
+    k_n, gamma_n : Hertz stiffness and Kuwabara-Kono damping (section 2).
+    k_t, gamma_t, mu_t : sliding spring, dashpot and friction coefficient (section 3).
+    k_r, gamma_r, mu_r : rolling spring, dashpot and friction coefficient.
+    k_s, gamma_s, mu_s : torsion (angular) spring, dashpot and friction coefficient.
+    rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
+    torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
+    dt_max : largest DEM step [tau] (section 5).
+    steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
+    contact_time_coeff, contact_time_exponent : t_c(g) = coeff * g**(-exponent) [tau]
+        (section 2 fit: 0.0179 g^-0.192).
+    d_init_factor : initial CoM distance / extent of the larger agglomerate (section 7).
+    end_factor : the collision runs until end_factor * t_r (section 7).
+    t_cap_factor : hard cap on the collision time, in units of d_init / v_init.
+    temperature : quiescence threshold, largest particle kinetic energy (section 6).
+    temperature_window : time the threshold must hold [tau] (section 6 Choice: 0.2).
+    max_initial_overlap : inputs whose particles overlap more than this are rejected [d].
+    classic_sds : use Luding's discrete reset instead of the continuous C-SDS (section 3).
+    """
+
+    k_n: float = 5e5
+    gamma_n: float = 2e3
+    k_t: float = 2.4e3
+    gamma_t: float = 40.0
+    mu_t: float = 1.0
+    k_r: float = 4.6e3
+    gamma_r: float = 240.0
+    mu_r: float = 1.0
+    k_s: float = 1.2e3
+    gamma_s: float = 15.0
+    mu_s: float = 0.25
+    rolling_radius: float = 0.25
+    torsion_length: float = 1.0
+    dt_max: float = 1e-3
+    steps_per_contact: float = 50.0
+    contact_time_coeff: float = 0.0179
+    contact_time_exponent: float = 0.192
+    d_init_factor: float = 10.0
+    end_factor: float = 2.0
+    t_cap_factor: float = 20.0
+    temperature: float = 1e-3
+    temperature_window: float = 0.2
+    max_initial_overlap: float = 0.1
+    classic_sds: bool = False
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "classic_sds":
+                if not isinstance(value, bool):
+                    raise ValueError(f"ContactParams.classic_sds must be a bool, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"ContactParams.{f.name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"ContactParams.{f.name} must be finite, got {value!r}")
+            if value < 0 or (f.name in _POSITIVE and value == 0):
+                raise ValueError(f"ContactParams.{f.name} must be positive, got {value!r}")
+            low = _LOWER.get(f.name)
+            if low is not None and value < low:
+                raise ValueError(f"ContactParams.{f.name} must be >= {low}, got {value!r}")
+        if self.max_initial_overlap >= 0.5:
+            raise ValueError(
+                f"ContactParams.max_initial_overlap must be < 0.5, got {self.max_initial_overlap}"
+            )
+
+    def as_dict(self) -> dict[str, float | bool]:
+        """The parameters as a plain dict (for provenance in output files)."""
+        return asdict(self)
+
+    def contact_time(self, g: float) -> float:
+        """Contact duration t_c(g) of two monomers at impact speed g [tau] (section 2 fit)."""
+        return self.contact_time_coeff * g ** (-self.contact_time_exponent)
