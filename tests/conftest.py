@@ -1,0 +1,40 @@
+"""Shared helpers of the test suite (natural units, physics.md section 0)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import pyhybrid as ph
+
+#: start uncharged monomers just apart: same physics as d_init = 10 rho, far fewer steps
+NEAR = {"d_init_factor": 2.05}
+
+
+def head_on(g: float, **params: float) -> ph.CollisionResult:
+    """Head-on collision of two uncharged monomers at relative speed g, traced every step."""
+    p = ph.ContactParams(**{**NEAR, **params})
+    return ph.collide(ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p,
+                      trace_every=1)  # fmt: skip
+
+
+def restitution(res: ph.CollisionResult, g: float) -> float:
+    """Normal restitution from the outcome of :func:`head_on` (body b starts at +x)."""
+    a, b = res.fragments
+    return float((b.velocity - a.velocity)[0] / g)
+
+
+def contact_duration(res: ph.CollisionResult) -> float:
+    """Time with overlap > 0, from a trace recorded every step."""
+    tr = res.trace
+    return float(tr.loc[tr.n_touching > 0, "dt"].sum())
+
+
+def pade_restitution(g: float, k_n: float = 5e5, gamma_n: float = 2e3) -> float:
+    """Restitution of the HKK law, Pade form of Mueller & Poeschel 2011 (physics.md section 2)."""
+    m_eff, rho_h = 0.5, k_n * np.sqrt(0.25)
+    A = gamma_n * m_eff / k_n
+    x = np.sqrt(A * (rho_h / m_eff) ** 0.4 * g**0.2)
+    num = 1 + 1.07232 * x + 0.574198 * x**2 + 0.141552 * x**3
+    den = (1 + 1.07232 * x + 1.72765 * x**2 + 1.37842 * x**3 + 1.19449 * x**4
+           + 0.467273 * x**5 + 0.235585 * x**6)  # fmt: skip
+    return float(num / den)
