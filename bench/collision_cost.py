@@ -93,7 +93,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("--json", metavar="PATH", help="write the full record to this JSON file")
     p.add_argument("--sizes", type=_sizes, default=list(DEFAULT_SIZES),
-                   help="particles per agglomerate, comma-separated (default %(default)s)")  # fmt: skip
+                   help="particles per agglomerate, comma-separated (default: "
+                        + ",".join(map(str, DEFAULT_SIZES)) + ")")  # fmt: skip
     p.add_argument("--collisions", type=_nonneg_int, default=3, metavar="K",
                    help="collisions per size (default %(default)s)")  # fmt: skip
     p.add_argument("--seed", type=int, default=1, metavar="S", help="base seed (default 1)")
@@ -130,18 +131,19 @@ def step_cap(n_total: int, args: argparse.Namespace) -> int:
     return 0 if cap >= 1_000_000 else max(cap, 100)
 
 
-def force_eval_time(a: ph.Agglomerate, b: ph.Agglomerate, params: ph.ContactParams,
-                    min_time: float = 0.2) -> float:  # fmt: skip
-    """Seconds per force evaluation (Coulomb over all pairs + internal contacts) of a and b
-    side by side, through the core's force routine (includes its call overhead)."""
+def _forces_state(a: ph.Agglomerate, b: ph.Agglomerate) -> core.State:
+    """a and b side by side (not touching), at rest, with their internal contacts."""
     shift = np.array([a.extent + b.extent + 1.0, 0.0, 0.0])
     pos = np.concatenate([a.positions, b.positions + shift])
     pairs = np.concatenate([a.contacts, b.contacts + a.size]).astype(np.int32)
-    state = core.State.make(pos, np.zeros_like(pos), np.zeros_like(pos),
-                            np.concatenate([a.charges, b.charges]), pairs,
-                            np.concatenate([a.springs, b.springs]))  # fmt: skip
+    return core.State.make(pos, np.zeros_like(pos), np.zeros_like(pos),
+                           np.concatenate([a.charges, b.charges]), pairs,
+                           np.concatenate([a.springs, b.springs]))  # fmt: skip
+
+
+def _time_forces(state: core.State, params: ph.ContactParams, min_time: float = 0.2) -> float:
     core.forces(params, state)  # warm-up
-    reps, elapsed = 1, 0.0
+    reps = 1
     while True:
         t0 = time.perf_counter()
         for _ in range(reps):
@@ -152,7 +154,22 @@ def force_eval_time(a: ph.Agglomerate, b: ph.Agglomerate, params: ph.ContactPara
         reps *= 2
 
 
-def run_size(n: int, args: argparse.Namespace, params: ph.ContactParams) -> dict[str, Any]:
+def force_eval_time(a: ph.Agglomerate, b: ph.Agglomerate, params: ph.ContactParams,
+                    overhead: float) -> float:  # fmt: skip
+    """Seconds per force evaluation (Coulomb over all pairs + internal contacts) of a and b
+    side by side, through the core's force routine, less its per-call overhead (measured on
+    two monomers); NaN when the result is not larger than that overhead."""
+    net = _time_forces(_forces_state(a, b), params) - overhead
+    return net if net > overhead else math.nan
+
+
+def call_overhead(params: ph.ContactParams) -> float:
+    """Seconds per call of the core's force routine on two monomers (wrapper overhead)."""
+    return _time_forces(_forces_state(ph.monomer(1.0, 1), ph.monomer(1.0, -1)), params)
+
+
+def run_size(n: int, args: argparse.Namespace, params: ph.ContactParams,
+             overhead: float) -> dict[str, Any]:  # fmt: skip
     rng = np.random.default_rng(np.random.SeedSequence([args.seed, n]))
     n_total = 2 * n
     pairs = n_total * (n_total - 1) // 2
@@ -164,7 +181,7 @@ def run_size(n: int, args: argparse.Namespace, params: ph.ContactParams) -> dict
         b = ballistic_agglomerate(n, args.q, rng)
         v = speed_for(a, b) if args.v == "oc07" else float(args.v)
         if k == 0:
-            eval_times.append(force_eval_time(a, b, params))
+            eval_times.append(force_eval_time(a, b, params, overhead))
         t0 = time.perf_counter()
         try:
             res = ph.collide(a, b, v, rng=rng, params=params, max_steps=cap)
@@ -259,7 +276,10 @@ def machine_info() -> dict[str, Any]:
 
 
 def _fmt(x: float, spec: str) -> str:
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+    """format(x, spec), or a right-aligned '-' of the same width for NaN."""
+    if math.isfinite(x):
+        return format(x, spec)
+    return format("-", ">" + spec.split(".")[0])
 
 
 def print_table(sizes: list[dict[str, Any]], rat: list[dict[str, Any]]) -> None:
@@ -278,12 +298,14 @@ def print_table(sizes: list[dict[str, Any]], rat: list[dict[str, Any]]) -> None:
               f"{s['mean_progress']:>8.2f} {s['steps_per_second']:>10.4g} "
               f"{1e6 * s['wall_per_step']:>9.2f} {s['wall_per_collision']:>8.3g} "
               f"{s['pair_evals_per_second']:>9.3g} {_fmt(s['ns_per_pair_eval'], '8.2f')} "
-              f"{1e6 * s['force_eval_time']:>9.1f} {s['step_over_two_evals']:>6.2f}")  # fmt: skip
+              f"{_fmt(1e6 * s['force_eval_time'], '9.1f')} "
+              f"{_fmt(s['step_over_two_evals'], '6.2f')}")  # fmt: skip
     print()
     print("columns: capped = collisions stopped by max_steps or t_cap (their s/coll is a lower "
           "bound); cont = collisions whose bodies touched; progress = simulated time / "
           "(d_init / v_init); pairs/s = 2 * P * steps / s; eval us = one force evaluation "
-          "alone; st/2ev = step time / (2 force evaluations)")  # fmt: skip
+          "alone, less the wrapper's call overhead ('-' where it does not exceed it); "
+          "st/2ev = step time / (2 force evaluations)")  # fmt: skip
     if rat:
         print()
         print(f"{'N':>5} {'from N':>6} {'t_step ratio':>12} {'O(N^2) ratio':>12} "
@@ -310,9 +332,11 @@ def main(argv: list[str] | None = None) -> int:
           f"size, d_init factor {args.d_init_factor}, max_steps "
           f"{'auto' if args.max_steps is None else args.max_steps}")  # fmt: skip
     t_start = time.perf_counter()
+    overhead = call_overhead(params)
+    info["force_call_overhead"] = overhead
     sizes = []
     for n in sorted(set(args.sizes)):
-        s = run_size(n, args, params)
+        s = run_size(n, args, params, overhead)
         sizes.append(s)
         print(f"  N = {n}: {s['collisions']} collisions, {s['steps']} steps, "
               f"{s['core_wall_time']:.2f} s (cap {s['max_steps'] or 'none'})",
