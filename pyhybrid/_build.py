@@ -67,4 +67,5 @@ ffibuilder.set_source(
 
 if __name__ == "__main__":
     # Rebuild in place (objects under build/, the extension beside this file).
-    subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"], cwd=ROOT, check=True)
+    cmd = [sys.executable, "setup.py", "-q", "build_ext", "--inplace"]
+    subprocess.run(cmd, cwd=ROOT, check=True)

@@ -95,10 +95,16 @@ class Agglomerate:
             raise ValueError(f"q must be a number, got {q!r}")
         if not math.isfinite(q) or q < 0:
             raise ValueError(f"q must be finite and >= 0, got {q!r}")
-        vel = np.zeros((m, 3)) if velocities is None else _finite_array(velocities, (m, 3),
-                                                                        "velocities")  # fmt: skip
-        om = (np.zeros((m, 3)) if angular_velocities is None
-              else _finite_array(angular_velocities, (m, 3), "angular_velocities"))  # fmt: skip
+        vel = (
+            np.zeros((m, 3))
+            if velocities is None
+            else _finite_array(velocities, (m, 3), "velocities")
+        )
+        om = (
+            np.zeros((m, 3))
+            if angular_velocities is None
+            else _finite_array(angular_velocities, (m, 3), "angular_velocities")
+        )
         self.positions: Array = pos - pos.mean(axis=0)
         self.velocities: Array = vel - vel.mean(axis=0)
         self.angular_velocities: Array = om
@@ -123,14 +129,18 @@ class Agglomerate:
             if c.size == 0:
                 c = c.reshape(0, 2)
             if c.ndim != 2 or c.shape[1] != 2 or not np.issubdtype(c.dtype, np.integer):
-                raise ValueError(f"contacts must be an integer array of shape (K, 2), got "
-                                 f"{c.shape} {c.dtype}")  # fmt: skip
+                raise ValueError(
+                    f"contacts must be an integer array of shape (K, 2), got {c.shape} {c.dtype}"
+                )
             if np.any((c < 0) | (c >= m)) or np.any(c[:, 0] == c[:, 1]):
                 raise ValueError("contacts must name two different particles in 0..M-1")
             self.contacts = c.astype(np.int32)
             k = c.shape[0]
-            self.springs = (np.zeros((k, SPRING_LEN)) if springs is None
-                            else _finite_array(springs, (k, SPRING_LEN), "springs"))  # fmt: skip
+            self.springs = (
+                np.zeros((k, SPRING_LEN))
+                if springs is None
+                else _finite_array(springs, (k, SPRING_LEN), "springs")
+            )
         self.position: Array | None = None
         self.velocity: Array | None = None
 
@@ -186,13 +196,22 @@ class Agglomerate:
         s = self.springs.copy()
         s[:, 0:3] = s[:, 0:3] @ R.T
         s[:, 3:6] = s[:, 3:6] @ R.T
-        out = Agglomerate(self.positions @ R.T, self.signs, self.q, self.velocities @ R.T,
-                          self.angular_velocities @ R.T, self.contacts.copy(), s)  # fmt: skip
+        out = Agglomerate(
+            self.positions @ R.T,
+            self.signs,
+            self.q,
+            self.velocities @ R.T,
+            self.angular_velocities @ R.T,
+            self.contacts.copy(),
+            s,
+        )
         return out
 
     def __repr__(self) -> str:
-        return (f"Agglomerate(size={self.size}, q={self.q}, charge={self.charge:g}, "
-                f"contacts={self.contacts.shape[0]})")  # fmt: skip
+        return (
+            f"Agglomerate(size={self.size}, q={self.q}, charge={self.charge:g}, "
+            f"contacts={self.contacts.shape[0]})"
+        )
 
 
 def static_overlap(q: float, params: ContactParams | None = None) -> float:
@@ -204,8 +223,9 @@ def static_overlap(q: float, params: ContactParams | None = None) -> float:
     if q == 0:
         return 0.0
     rho_h = p.k_n * math.sqrt(0.25)
-    return brentq(lambda x: rho_h * x**1.5 - q**2 / (1.0 - x) ** 2, 0.0, 0.5, xtol=1e-16,
-                  rtol=1e-15)  # fmt: skip
+    return brentq(
+        lambda x: rho_h * x**1.5 - q**2 / (1.0 - x) ** 2, 0.0, 0.5, xtol=1e-16, rtol=1e-15
+    )
 
 
 def monomer(q: float = 1.0, sign: int = +1) -> Agglomerate:

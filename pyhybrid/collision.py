@@ -34,7 +34,8 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 def max_impact_parameter(a: Agglomerate, b: Agglomerate, v: float) -> float:
     """b_max = sqrt(sigma_col / pi) with the Coulomb-focused cross-section (section 8) [d]."""
     m_red = a.size * b.size / (a.size + b.size)
-    sigma = coulomb_cross_section(a.extent, b.extent, a.charge, b.charge, m_red, v)
+    with np.errstate(over="ignore"):  # v**2 may overflow for absurd speeds: sigma -> geometric
+        sigma = coulomb_cross_section(a.extent, b.extent, a.charge, b.charge, m_red, v)
     return math.sqrt(sigma / math.pi)
 
 
@@ -77,8 +78,9 @@ def _rotations(rotations: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _state(a: Agglomerate) -> core.State:
-    return core.State(a.positions, a.velocities, a.angular_velocities, a.charges,
-                      a.contacts, a.springs)  # fmt: skip
+    return core.State(
+        a.positions, a.velocities, a.angular_velocities, a.charges, a.contacts, a.springs
+    )
 
 
 def collide(
@@ -155,8 +157,17 @@ def collide(
         rot_a = rot_b = np.eye(3)
 
     t0 = time.perf_counter()
-    raw = core.collide_raw(params, _state(a), _state(b), v, impact_parameter, rot_a, rot_b,
-                           max_steps=max_steps, trace_every=trace_every)  # fmt: skip
+    raw = core.collide_raw(
+        params,
+        _state(a),
+        _state(b),
+        v,
+        impact_parameter,
+        rot_a,
+        rot_b,
+        max_steps=max_steps,
+        trace_every=trace_every,
+    )
     wall = time.perf_counter() - t0
 
     signs = np.concatenate([a.signs, b.signs])
@@ -166,8 +177,15 @@ def collide(
         local = np.full(raw.label.shape[0], -1, np.int32)
         local[idx] = np.arange(idx.size, dtype=np.int32)
         mine = raw.label[raw.pairs[:, 0]] == f
-        frag = Agglomerate(raw.pos[idx], signs[idx], a.q, raw.vel[idx], raw.omega[idx],
-                           local[raw.pairs[mine]], raw.springs[mine])  # fmt: skip
+        frag = Agglomerate(
+            raw.pos[idx],
+            signs[idx],
+            a.q,
+            raw.vel[idx],
+            raw.omega[idx],
+            local[raw.pairs[mine]],
+            raw.springs[mine],
+        )
         frag.position = raw.pos[idx].mean(axis=0)
         frag.velocity = raw.vel[idx].mean(axis=0)
         fragments.append(frag)

@@ -31,9 +31,21 @@ SPRING_LEN = lib.HYB_SPRING_LEN
 N_ENERGY = lib.HYB_N_ENERGY
 ENERGY_NAMES = ("translational", "rotational", "hertz", "spring", "coulomb")
 TRACE_COLUMNS = (
-    "t", "E_trans", "E_rot", "E_hertz", "E_spring", "E_coulomb",
-    "Px", "Py", "Pz", "Lx", "Ly", "Lz", "n_touching", "dt",
-)  # fmt: skip
+    "t",
+    "E_trans",
+    "E_rot",
+    "E_hertz",
+    "E_spring",
+    "E_coulomb",
+    "Px",
+    "Py",
+    "Pz",
+    "Lx",
+    "Ly",
+    "Lz",
+    "n_touching",
+    "dt",
+)
 
 Array = NDArray[np.float64]
 
@@ -110,8 +122,9 @@ class State:
     springs: Array
 
     @classmethod
-    def make(cls, pos: Any, vel: Any, omega: Any, charge: Any, pairs: Any = None,
-             springs: Any = None) -> State:  # fmt: skip
+    def make(
+        cls, pos: Any, vel: Any, omega: Any, charge: Any, pairs: Any = None, springs: Any = None
+    ) -> State:
         p = np.ascontiguousarray(pos, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 3:
             raise ValueError(f"positions must have shape (n, 3), got {p.shape}")
@@ -121,8 +134,14 @@ class State:
         if pr.ndim != 2 or pr.shape[1] != 2:
             raise ValueError(f"pairs must have shape (k, 2), got {pr.shape}")
         sp = np.zeros((k, SPRING_LEN)) if springs is None else springs
-        return cls(p, _f64(vel, (n, 3), "velocities"), _f64(omega, (n, 3), "angular velocities"),
-                   _f64(charge, (n,), "charges"), pr, _f64(sp, (k, SPRING_LEN), "springs"))  # fmt: skip
+        return cls(
+            p,
+            _f64(vel, (n, 3), "velocities"),
+            _f64(omega, (n, 3), "angular velocities"),
+            _f64(charge, (n,), "charges"),
+            pr,
+            _f64(sp, (k, SPRING_LEN), "springs"),
+        )
 
 
 def forces(params: ContactParams, state: State) -> tuple[Array, Array, Array]:
@@ -130,9 +149,21 @@ def forces(params: ContactParams, state: State) -> tuple[Array, Array, Array]:
     n, k = state.pos.shape[0], state.pairs.shape[0]
     F, T, ds = np.empty((n, 3)), np.empty((n, 3)), np.empty((k, SPRING_LEN))
     msg = ffi.new("char[]", lib.HYB_MSG_LEN)
-    st = lib.hyb_forces(params_struct(params), n, _dbuf(state.pos), _dbuf(state.vel),
-                        _dbuf(state.omega), _dbuf(state.charge), k, _ibuf(state.pairs),
-                        _dbuf(state.springs), _dbuf(F), _dbuf(T), _dbuf(ds), msg)  # fmt: skip
+    st = lib.hyb_forces(
+        params_struct(params),
+        n,
+        _dbuf(state.pos),
+        _dbuf(state.vel),
+        _dbuf(state.omega),
+        _dbuf(state.charge),
+        k,
+        _ibuf(state.pairs),
+        _dbuf(state.springs),
+        _dbuf(F),
+        _dbuf(T),
+        _dbuf(ds),
+        msg,
+    )
     raise_for_status(st, ffi.string(msg).decode())
     return F, T, ds
 
@@ -142,9 +173,19 @@ def energies(params: ContactParams, state: State) -> dict[str, float]:
     n, k = state.pos.shape[0], state.pairs.shape[0]
     e = np.empty(N_ENERGY)
     msg = ffi.new("char[]", lib.HYB_MSG_LEN)
-    st = lib.hyb_energies(params_struct(params), n, _dbuf(state.pos), _dbuf(state.vel),
-                          _dbuf(state.omega), _dbuf(state.charge), k, _ibuf(state.pairs),
-                          _dbuf(state.springs), _dbuf(e), msg)  # fmt: skip
+    st = lib.hyb_energies(
+        params_struct(params),
+        n,
+        _dbuf(state.pos),
+        _dbuf(state.vel),
+        _dbuf(state.omega),
+        _dbuf(state.charge),
+        k,
+        _ibuf(state.pairs),
+        _dbuf(state.springs),
+        _dbuf(e),
+        msg,
+    )
     raise_for_status(st, ffi.string(msg).decode())
     return dict(zip(ENERGY_NAMES, e.tolist(), strict=True))
 
@@ -184,17 +225,33 @@ class RawResult:
     trace: Array
 
 
-def collide_raw(params: ContactParams, a: State, b: State, v: float, impact_parameter: float,
-                rot_a: Array, rot_b: Array, *, max_steps: int = 0, trace_every: int = 0,
-                trace_capacity: int = 100_000) -> RawResult:  # fmt: skip
+def collide_raw(
+    params: ContactParams,
+    a: State,
+    b: State,
+    v: float,
+    impact_parameter: float,
+    rot_a: Array,
+    rot_b: Array,
+    *,
+    max_steps: int = 0,
+    trace_every: int = 0,
+    trace_capacity: int = 100_000,
+) -> RawResult:
     """Call hyb_collide on two bodies (physics.md section 7)."""
     n = a.pos.shape[0] + b.pos.shape[0]
     bodies = []
     for s in (a, b):
         body = ffi.new("hyb_body *")
         body.n = s.pos.shape[0]
-        keep = [_dbuf(s.pos), _dbuf(s.vel), _dbuf(s.omega), _dbuf(s.charge),
-                _ibuf(s.pairs), _dbuf(s.springs)]  # fmt: skip
+        keep = [
+            _dbuf(s.pos),
+            _dbuf(s.vel),
+            _dbuf(s.omega),
+            _dbuf(s.charge),
+            _ibuf(s.pairs),
+            _dbuf(s.springs),
+        ]
         body.pos, body.vel, body.omega, body.charge = keep[:4]
         body.n_contacts = s.pairs.shape[0]
         body.pairs, body.springs = keep[4], keep[5]
@@ -239,5 +296,13 @@ def collide_raw(params: ContactParams, a: State, b: State, v: float, impact_para
         "angular_momentum_initial": np.array(list(out.angmom_initial)),
         "angular_momentum_final": np.array(list(out.angmom_final)),
     }
-    return RawResult(pos, vel, omega, label, pairs[:nc].copy(), springs[:nc].copy(), stats,
-                     trace[: out.n_trace].copy())  # fmt: skip
+    return RawResult(
+        pos,
+        vel,
+        omega,
+        label,
+        pairs[:nc].copy(),
+        springs[:nc].copy(),
+        stats,
+        trace[: out.n_trace].copy(),
+    )

@@ -13,8 +13,9 @@ NEAR = {"d_init_factor": 2.05}
 def head_on(g: float, **params: float) -> ph.CollisionResult:
     """Head-on collision of two uncharged monomers at relative speed g, traced every step."""
     p = ph.ContactParams(**{**NEAR, **params})
-    return ph.collide(ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p,
-                      trace_every=1)  # fmt: skip
+    return ph.collide(
+        ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p, trace_every=1
+    )
 
 
 def restitution(res: ph.CollisionResult, g: float) -> float:
@@ -35,6 +36,13 @@ def pade_restitution(g: float, k_n: float = 5e5, gamma_n: float = 2e3) -> float:
     A = gamma_n * m_eff / k_n
     x = np.sqrt(A * (rho_h / m_eff) ** 0.4 * g**0.2)
     num = 1 + 1.07232 * x + 0.574198 * x**2 + 0.141552 * x**3
-    den = (1 + 1.07232 * x + 1.72765 * x**2 + 1.37842 * x**3 + 1.19449 * x**4
-           + 0.467273 * x**5 + 0.235585 * x**6)  # fmt: skip
+    den = (
+        1
+        + 1.07232 * x
+        + 1.72765 * x**2
+        + 1.37842 * x**3
+        + 1.19449 * x**4
+        + 0.467273 * x**5
+        + 0.235585 * x**6
+    )
     return float(num / den)

@@ -49,8 +49,15 @@ def test_pair_order_of_a_contact_does_not_matter() -> None:
     agg = _merged_tetramer()
     swapped_springs = agg.springs.copy()
     swapped_springs[:, :3] *= -1
-    swapped = ph.Agglomerate(agg.positions, agg.signs, agg.q, agg.velocities,
-                             agg.angular_velocities, agg.contacts[:, ::-1], swapped_springs)  # fmt: skip
+    swapped = ph.Agglomerate(
+        agg.positions,
+        agg.signs,
+        agg.q,
+        agg.velocities,
+        agg.angular_velocities,
+        agg.contacts[:, ::-1],
+        swapped_springs,
+    )
     kw = dict(impact_parameter=20.0, params=FAR, max_steps=500)
     a = _the(ph.collide(agg, ph.monomer(1.0), 0.3, **kw), 4)
     b = _the(ph.collide(swapped, ph.monomer(1.0), 0.3, **kw), 4)
@@ -65,15 +72,23 @@ def test_head_on_collision_of_mirror_images_is_mirror_symmetric(seed: int) -> No
     Larger agglomerates restructure chaotically, so round-off (summation order differs
     between the two bodies) grows to visible size there; dimers stay exact."""
     a = ph.dimer(1.0).rotated(ph.random_rotation(np.random.default_rng(seed)))
-    b = ph.Agglomerate(-a.positions, a.signs, a.q, -a.velocities, a.angular_velocities,
-                       a.contacts, -a.springs)  # fmt: skip
+    b = ph.Agglomerate(
+        -a.positions, a.signs, a.q, -a.velocities, a.angular_velocities, a.contacts, -a.springs
+    )
     res = ph.collide(a, b, 1.2)
     n = a.size
     pos = np.concatenate([f.positions + f.position for f in res.fragments])
     assert res.stats["steps"] > 1000 and np.isfinite(res.stats["first_contact_time"])
     # rebuild the global arrays from the fragments through their particle order
-    raw = ph.core.collide_raw(ph.ContactParams(), ph.collision._state(a), ph.collision._state(b),
-                              1.2, 0.0, np.eye(3), np.eye(3))  # fmt: skip
+    raw = ph.core.collide_raw(
+        ph.ContactParams(),
+        ph.collision._state(a),
+        ph.collision._state(b),
+        1.2,
+        0.0,
+        np.eye(3),
+        np.eye(3),
+    )
     scale = np.abs(raw.pos).max()
     np.testing.assert_allclose(raw.pos[n:], -raw.pos[:n], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(raw.vel[n:], -raw.vel[:n], rtol=0, atol=1e-9)
@@ -88,8 +103,15 @@ def test_same_inputs_give_bitwise_identical_outputs() -> None:
     r2 = ph.collide(a, b, 1.0, rng=np.random.default_rng(9))
     assert len(r1.fragments) == len(r2.fragments)
     for f, g in zip(r1.fragments, r2.fragments, strict=True):
-        for name in ("positions", "velocities", "angular_velocities", "springs", "contacts",
-                     "position", "velocity"):  # fmt: skip
+        for name in (
+            "positions",
+            "velocities",
+            "angular_velocities",
+            "springs",
+            "contacts",
+            "position",
+            "velocity",
+        ):
             assert np.array_equal(getattr(f, name), getattr(g, name))
     s1, s2 = dict(r1.stats), dict(r2.stats)
     s1.pop("wall_time"), s2.pop("wall_time")
@@ -132,8 +154,9 @@ def test_impact_parameter_is_drawn_inside_the_cross_section() -> None:
     b_max = ph.max_impact_parameter(a, b, 1.111)
     assert b_max == pytest.approx(a.extent + b.extent)  # neutral: geometric
     rng = np.random.default_rng(0)
-    draws = [ph.collide(a, b, 1.111, rng=rng, max_steps=1).stats["impact_parameter"]
-             for _ in range(400)]  # fmt: skip
+    draws = [
+        ph.collide(a, b, 1.111, rng=rng, max_steps=1).stats["impact_parameter"] for _ in range(400)
+    ]
     assert max(draws) <= b_max
     # pdf 2 b / b_max^2: mean 2/3 b_max, standard error 0.236 b_max / sqrt(400)
     assert np.mean(draws) == pytest.approx(2 / 3 * b_max, abs=4 * 0.236 * b_max / 20)
@@ -147,4 +170,5 @@ def test_fragments_carry_their_centre_of_mass_state() -> None:
     np.testing.assert_allclose(a.velocity, -b.velocity, atol=1e-12)
     np.testing.assert_allclose(a.position, -b.position, atol=1e-12)
     assert np.linalg.norm(b.velocity - a.velocity) == pytest.approx(
-        np.sqrt(4.0 - 2 * 1 / (0.5 * np.linalg.norm(b.position - a.position))), rel=1e-6)
+        np.sqrt(4.0 - 2 * 1 / (0.5 * np.linalg.norm(b.position - a.position))), rel=1e-6
+    )

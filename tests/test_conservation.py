@@ -30,8 +30,16 @@ def _run(a, b, rot, bb, refine: int = 1, steps: int = 12000, trace_every: int = 
     # start almost touching (d_init = 2.05 rho) so that the capped window holds the impact;
     # halving dt_max and doubling n_c halves every step, so 2x steps cover the same time
     p = ph.ContactParams(d_init_factor=2.05, dt_max=1e-3 / refine, steps_per_contact=50 * refine)
-    return ph.collide(a, b, V, rotations=rot, impact_parameter=bb, params=p,
-                      max_steps=steps * refine, trace_every=trace_every)  # fmt: skip
+    return ph.collide(
+        a,
+        b,
+        V,
+        rotations=rot,
+        impact_parameter=bb,
+        params=p,
+        max_steps=steps * refine,
+        trace_every=trace_every,
+    )
 
 
 def _angmom_error(res: ph.CollisionResult) -> float:

@@ -21,8 +21,12 @@ def test_restitution_matches_pade_formula(g: float) -> None:
 def test_restitution_reference_values_show_the_clamp() -> None:
     # physics.md section 2: 0.897, 0.768, 0.666, 0.542 with the clamp; 0.8966, 0.7627,
     # 0.6535, 0.5127 without (the signature of a missing clamp).
-    for g, clamped, unclamped in [(1e-3, 0.897, 0.8966), (1e-1, 0.768, 0.7627),
-                                  (1.0, 0.666, 0.6535), (10.0, 0.542, 0.5127)]:  # fmt: skip
+    for g, clamped, unclamped in [
+        (1e-3, 0.897, 0.8966),
+        (1e-1, 0.768, 0.7627),
+        (1.0, 0.666, 0.6535),
+        (10.0, 0.542, 0.5127),
+    ]:
         e = restitution(head_on(g, steps_per_contact=200), g)
         assert abs(e - clamped) < abs(e - unclamped)
         assert e == pytest.approx(clamped, abs=1.5e-3)
@@ -39,13 +43,16 @@ def test_elastic_hertz_limit(g: float) -> None:
     """Without damping: e = 1 and t_c = 3.2181 (m_eff / rho_H)^(2/5) g^(-1/5)."""
     res = head_on(g, steps_per_contact=400, dt_max=1e-4, gamma_n=0.0)
     assert restitution(res, g) == pytest.approx(1.0, abs=1e-5)
-    assert contact_duration(res) == pytest.approx(3.2181 * (M_EFF / RHO_H) ** 0.4 * g**-0.2,
-                                                  rel=0.005)  # fmt: skip
+    assert contact_duration(res) == pytest.approx(
+        3.2181 * (M_EFF / RHO_H) ** 0.4 * g**-0.2, rel=0.005
+    )
 
 
 def test_restitution_converges_in_steps_per_contact() -> None:
-    errs = [abs(restitution(head_on(1.0, steps_per_contact=nc), 1.0) - pade_restitution(1.0))
-            for nc in (25, 50, 100, 200)]  # fmt: skip
+    errs = [
+        abs(restitution(head_on(1.0, steps_per_contact=nc), 1.0) - pade_restitution(1.0))
+        for nc in (25, 50, 100, 200)
+    ]
     assert all(b < a for a, b in zip(errs, errs[1:], strict=False))
     assert errs[0] / errs[2] > 4.0  # at least first order, measured ~8x per factor 4
 
@@ -54,8 +61,12 @@ def test_restitution_converges_in_steps_per_contact() -> None:
 def test_static_overlap_of_a_dimer_is_in_equilibrium(q: float, expected: float) -> None:
     assert ph.static_overlap(q) == pytest.approx(expected, rel=5e-3)
     d = ph.dimer(q)
-    F, T, _ = core.forces(ph.ContactParams(), core.State.make(
-        d.positions, d.velocities, d.angular_velocities, d.charges, d.contacts, d.springs))
+    F, T, _ = core.forces(
+        ph.ContactParams(),
+        core.State.make(
+            d.positions, d.velocities, d.angular_velocities, d.charges, d.contacts, d.springs
+        ),
+    )
     assert np.abs(F).max() < 1e-9 * q**2
     assert np.abs(T).max() == 0.0
 
@@ -71,9 +82,14 @@ def _random_contact_state(rng: np.random.Generator, n_pairs: int) -> core.State:
         pos += [centre + half * u, centre - half * u]
         pairs.append((2 * k, 2 * k + 1))
     n = 2 * n_pairs
-    return core.State.make(np.array(pos), rng.normal(size=(n, 3)), rng.normal(size=(n, 3)),
-                           rng.choice([-1.0, 1.0], n), np.array(pairs),
-                           rng.normal(scale=1e-3, size=(n_pairs, 7)))  # fmt: skip
+    return core.State.make(
+        np.array(pos),
+        rng.normal(size=(n, 3)),
+        rng.normal(size=(n, 3)),
+        rng.choice([-1.0, 1.0], n),
+        np.array(pairs),
+        rng.normal(scale=1e-3, size=(n_pairs, 7)),
+    )
 
 
 @pytest.mark.parametrize("classic", [False, True])
@@ -119,7 +135,8 @@ def _slider_energy_history(f_n: float, classic: bool, dt: float = 1e-5, t_end: f
     e0, out = 0.5 * m, []
     for _ in range(int(round(t_end / dt))):
         if classic:  # springs fixed within a step, then xi += v(t+dt/2) dt and Luding's reset
-            def force(vv: np.ndarray) -> np.ndarray:
+
+            def force(vv: np.ndarray, xi: np.ndarray = xi) -> np.ndarray:
                 ftr = k * xi + gam * vv
                 s = np.linalg.norm(ftr)
                 return -ftr if s <= fc else -fc * ftr / s

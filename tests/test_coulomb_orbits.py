@@ -20,8 +20,10 @@ def _asymptote(r: np.ndarray, u: np.ndarray, k: float, outgoing: bool) -> np.nda
     return lead + side if outgoing else -lead + side
 
 
-@pytest.mark.parametrize("q, v, b, theta_deg, r_min",
-                         [(1.0, 2.0, 1.0, 53.1301, 1.618), (1.1, 1.5, 2.0, 56.5408, 3.346)])  # fmt: skip
+@pytest.mark.parametrize(
+    "q, v, b, theta_deg, r_min",
+    [(1.0, 2.0, 1.0, 53.1301, 1.618), (1.1, 1.5, 2.0, 56.5408, 3.346)],
+)
 def test_rutherford_scattering_of_like_charged_monomers(q, v, b, theta_deg, r_min) -> None:
     # the worked cases of physics.md section 10 and their closed forms
     assert 2 * np.degrees(np.arctan(2 * q**2 / (v**2 * b))) == pytest.approx(theta_deg, abs=1e-4)
