@@ -1,7 +1,8 @@
 /*
  * contacts.c -- the per-pair contact history (physics.md section 3, "Contact lifecycle").
  *
- * At the start of a step the candidate pairs are those with |r_ij| - d < |v_ij| dt_max; each
+ * At the start of a step the candidate pairs are those with |r_ij| - d < |v_ij| dt_max (found
+ * through a Verlet list with a skin, rebuilt only when needed); each
  * keeps its spring from the previous step (a merge of two lists sorted by (i, j)) or starts
  * at zero.  After the step, pairs with xi <= 0 are dropped and the springs of the others are
  * projected onto the new tangent plane.
@@ -34,41 +35,76 @@ int hyb_ws_reserve(hyb_ws *w, int cap) {
     return 1;
 }
 
+/* Rebuild the Verlet list: every pair closer than 1 + skin, in (i, j) order. */
+static int verlet_rebuild(hyb_ws *w) {
+    const int n = w->n;
+    const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
+    const double cut = 1.0 + w->skin, cut2 = cut * cut;
+    int m = 0;
+    for (int i = 0; i < n - 1; i++) {
+        const double xi = x[i], yi = y[i], zi = z[i];
+        for (int j = i + 1; j < n; j++) {
+            double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+            if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+            if (m == w->vcap) {
+                int cap = w->vcap ? 2 * w->vcap : 8 * n + 16;
+                int *a = realloc(w->vi, (size_t)cap * sizeof(int));
+                if (!a) return 0;
+                w->vi = a;
+                int *b = realloc(w->vj, (size_t)cap * sizeof(int));
+                if (!b) return 0;
+                w->vj = b;
+                w->vcap = cap;
+            }
+            w->vi[m] = i;
+            w->vj[m] = j;
+            m++;
+        }
+    }
+    w->nv = m;
+    memcpy(w->xref, w->u, 3 * (size_t)n * sizeof(double));
+    return 1;
+}
+
 int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max) {
     const int n = w->n;
     const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
     const double *vx = w->u + 3 * n, *vy = w->u + 4 * n, *vz = w->u + 5 * n;
-    /* cheap superset: |v_ij| <= 2 max|v_k|, so pairs farther than 1 + 2 vmax dt_max can go */
-    double vmax2 = 0.0;
+    /* A pair outside the Verlet list was >= 1 + skin apart at the rebuild and is now
+     * >= 1 + skin - 2 disp_max apart; it cannot be a candidate (|r| - 1 < |v_ij| dt_max,
+     * |v_ij| <= 2 vmax) while 2 disp_max + 2 vmax dt_max <= skin.  So the list gives exactly
+     * the candidates of the all-pairs search, and is rebuilt only when that could fail. */
+    double vmax2 = 0.0, disp2 = 0.0;
     for (int k = 0; k < n; k++) {
         double v2 = vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k];
+        double dx = x[k] - w->xref[k], dy = y[k] - w->xref[n + k], dz = z[k] - w->xref[2 * n + k];
+        double d2 = dx * dx + dy * dy + dz * dz;
         if (v2 > vmax2) vmax2 = v2;
+        if (d2 > disp2) disp2 = d2;
     }
-    double cut = 1.0 + 2.0 * sqrt(vmax2) * dt_max;
-    double cut2 = cut * cut;
+    if (w->nv < 0 || 2.0 * sqrt(disp2) + 2.0 * sqrt(vmax2) * dt_max > w->skin)
+        if (!verlet_rebuild(w)) return 0;
     int m = 0, old = 0;
     double g = 0.0;
-    for (int i = 0; i < n - 1; i++) {
-        for (int j = i + 1; j < n; j++) {
-            double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-            double r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 >= cut2) continue;
-            double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-            double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
-            if (sqrt(r2) - 1.0 >= vrel * dt_max) continue;
-            if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
-            w->ci_new[m] = i;
-            w->cj_new[m] = j;
-            double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
-            /* carry the spring of this pair over from the previous list (both sorted) */
-            while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
-            if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
-                memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
-            else
-                memset(s, 0, HYB_SPRING_LEN * sizeof(double));
-            if (vrel > g) g = vrel;
-            m++;
-        }
+    for (int c = 0; c < w->nv; c++) {
+        const int i = w->vi[c], j = w->vj[c];
+        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+        double r = sqrt(dx * dx + dy * dy + dz * dz);
+        double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+        double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
+        if (r - 1.0 >= vrel * dt_max) continue;
+        if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
+        w->ci_new[m] = i;
+        w->cj_new[m] = j;
+        double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
+        /* carry the spring of this pair over from the previous list (both sorted) */
+        while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
+        if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
+            memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
+        else
+            memset(s, 0, HYB_SPRING_LEN * sizeof(double));
+        if (vrel > g) g = vrel;
+        m++;
     }
     /* swap the new list in */
     int *ti = w->ci; w->ci = w->ci_new; w->ci_new = ti;

@@ -8,24 +8,35 @@
 
 #include "internal.h"
 
+/* The inner loop stores each pair's force in a scratch row instead of reducing in SIMD
+ * lanes, and the row is summed in index order: the result does not depend on the vector
+ * width, so every instruction-set clone below gives bitwise the same forces. */
+__attribute__((target_clones("avx512f", "avx2", "default")))
 void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict y,
                         const double *restrict z, const double *restrict q,
-                        double *restrict fx, double *restrict fy, double *restrict fz) {
+                        double *restrict fx, double *restrict fy, double *restrict fz,
+                        double *restrict scratch) {
+    double *restrict sx = scratch, *restrict sy = scratch + n, *restrict sz = scratch + 2 * n;
     for (int i = 0; i < n - 1; i++) {
         const double xi = x[i], yi = y[i], zi = z[i], qi = q[i];
-        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-#pragma omp simd reduction(+ : fxi, fyi, fzi)
+#pragma omp simd
         for (int j = i + 1; j < n; j++) {
             double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
             double r2 = dx * dx + dy * dy + dz * dz;
             double ir = 1.0 / sqrt(r2);
             double s = qi * q[j] * ir * ir * ir;
-            fxi += s * dx;
-            fyi += s * dy;
-            fzi += s * dz;
-            fx[j] -= s * dx;
-            fy[j] -= s * dy;
-            fz[j] -= s * dz;
+            sx[j] = s * dx;
+            sy[j] = s * dy;
+            sz[j] = s * dz;
+            fx[j] -= sx[j];
+            fy[j] -= sy[j];
+            fz[j] -= sz[j];
+        }
+        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+        for (int j = i + 1; j < n; j++) {
+            fxi += sx[j];
+            fyi += sy[j];
+            fzi += sz[j];
         }
         fx[i] += fxi;
         fy[i] += fyi;

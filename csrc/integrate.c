@@ -17,7 +17,7 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     double *F = du + 3 * n, *T = du + 6 * n;
     memcpy(du, v, 3 * (size_t)n * sizeof(double)); /* dx/dt = v */
     memset(F, 0, 6 * (size_t)n * sizeof(double));
-    hyb_coulomb_forces(n, x, y, z, w->q, F, F + n, F + 2 * n);
+    hyb_coulomb_forces(n, x, y, z, w->q, F, F + n, F + 2 * n, w->scratch);
     for (int c = 0; c < w->nc; c++) {
         int i = w->ci[c], j = w->cj[c];
         double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};

@@ -19,6 +19,7 @@
 typedef struct {
     int n;
     double *u, *u0, *du;
+    double *scratch;       /* 3n doubles for the Coulomb pair loop */
     double *q;
     int *origin;           /* 0 for particles of body a, 1 for body b */
     int nc, cap;           /* candidate pairs and capacity */
@@ -28,6 +29,10 @@ typedef struct {
     double *fnmid;         /* per candidate: clamped F_n at the last evaluation */
     int *ci_new, *cj_new;  /* scratch for rebuilding the candidate list */
     double *sp_new;
+    int nv, vcap;          /* Verlet list: pairs closer than 1 + skin at the last rebuild */
+    int *vi, *vj;
+    double *xref;          /* positions (3 blocks of n) at the last rebuild */
+    double skin;
     int *parent, *label;   /* fragments (connected components of the contact graph) */
     int nfrag;
     double *frag;          /* per fragment: M, X (3), V (3) */
@@ -43,7 +48,8 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
 
 /* coulomb.c (section 4, first bullet) */
 void hyb_coulomb_forces(int n, const double *x, const double *y, const double *z,
-                        const double *q, double *fx, double *fy, double *fz);
+                        const double *q, double *fx, double *fy, double *fz,
+                        double *scratch /* 3n */);
 double hyb_coulomb_energy(int n, const double *x, const double *y, const double *z,
                           const double *q);
 
