@@ -29,6 +29,13 @@ bound for the full collision, and the ``progress`` column (simulated time over t
 time d_init / v_init) shows how far it got.  The core is single-threaded, so the number of
 cores only matters for what else runs on the machine.
 
+Ballistic agglomerates start out of many-body equilibrium (see
+:func:`~pyhybrid.aggregation.ballistic_agglomerate`): they rattle during the approach, so the
+time step set by the fastest candidate contact (section 5) stays below dt_max (the ``<dt>``
+column), and capped runs end with many transient fragments (contacts that are open at that
+moment; in the JSON record).  The cost per step does not depend on this.  The number of steps
+per collision does: relaxed agglomerates would need fewer.
+
 Usage::
 
     python bench/collision_cost.py [--json PATH] [--sizes 2,10,50,100,200,500]
@@ -141,17 +148,26 @@ def _forces_state(a: ph.Agglomerate, b: ph.Agglomerate) -> core.State:
                            np.concatenate([a.springs, b.springs]))  # fmt: skip
 
 
-def _time_forces(state: core.State, params: ph.ContactParams, min_time: float = 0.2) -> float:
+def _time_forces(state: core.State, params: ph.ContactParams, min_time: float = 0.05,
+                 repeats: int = 5) -> float:  # fmt: skip
+    """Seconds per call of the core's force routine: best of ``repeats`` timed blocks of at
+    least ``min_time`` each (the minimum is the least disturbed by other processes)."""
     core.forces(params, state)  # warm-up
     reps = 1
     while True:
         t0 = time.perf_counter()
         for _ in range(reps):
             core.forces(params, state)
-        elapsed = time.perf_counter() - t0
-        if elapsed >= min_time:
-            return elapsed / reps
+        if time.perf_counter() - t0 >= min_time:
+            break
         reps *= 2
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            core.forces(params, state)
+        best = min(best, (time.perf_counter() - t0) / reps)
+    return best
 
 
 def force_eval_time(a: ph.Agglomerate, b: ph.Agglomerate, params: ph.ContactParams,
@@ -234,6 +250,7 @@ def run_size(n: int, args: argparse.Namespace, params: ph.ContactParams,
             step_over_two_evals=step_time / (2.0 * out["force_eval_time"]),
             mean_steps_per_collision=steps / len(done),
             mean_progress=float(np.mean([r["progress"] for r in done])),
+            mean_dt=sum(r["simulated_time"] for r in done) / steps,
         )
     return out
 
@@ -272,6 +289,10 @@ def machine_info() -> dict[str, Any]:
         "pyhybrid": ph.__version__,
         "core_version": ph.core_version(),
         "core_build_hash": ph.core_build_hash(),
+        # hash of the C sources beside the package (None if absent): differs from the build
+        # hash when the loaded core is older than the sources
+        "core_source_hash": source_hash() if (source_hash := getattr(core, "_source_hash",
+                                                                      None)) else None,  # fmt: skip
     }
 
 
@@ -285,7 +306,7 @@ def _fmt(x: float, spec: str) -> str:
 def print_table(sizes: list[dict[str, Any]], rat: list[dict[str, Any]]) -> None:
     head = (f"{'N':>5} {'N_tot':>6} {'coll':>4} {'capped':>6} {'cont':>4} {'steps/coll':>10} "
             f"{'progress':>8} {'steps/s':>10} {'us/step':>9} {'s/coll':>8} {'pairs/s':>9} "
-            f"{'ns/pair':>8} {'eval us':>9} {'st/2ev':>6}")  # fmt: skip
+            f"{'ns/pair':>8} {'eval us':>9} {'st/2ev':>6} {'<dt>':>7}")  # fmt: skip
     print(head)
     print("-" * len(head))
     for s in sizes:
@@ -299,13 +320,13 @@ def print_table(sizes: list[dict[str, Any]], rat: list[dict[str, Any]]) -> None:
               f"{1e6 * s['wall_per_step']:>9.2f} {s['wall_per_collision']:>8.3g} "
               f"{s['pair_evals_per_second']:>9.3g} {_fmt(s['ns_per_pair_eval'], '8.2f')} "
               f"{_fmt(1e6 * s['force_eval_time'], '9.1f')} "
-              f"{_fmt(s['step_over_two_evals'], '6.2f')}")  # fmt: skip
+              f"{_fmt(s['step_over_two_evals'], '6.2f')} {s['mean_dt']:>7.1e}")  # fmt: skip
     print()
     print("columns: capped = collisions stopped by max_steps or t_cap (their s/coll is a lower "
           "bound); cont = collisions whose bodies touched; progress = simulated time / "
           "(d_init / v_init); pairs/s = 2 * P * steps / s; eval us = one force evaluation "
           "alone, less the wrapper's call overhead ('-' where it does not exceed it); "
-          "st/2ev = step time / (2 force evaluations)")  # fmt: skip
+          "st/2ev = step time / (2 force evaluations); <dt> = mean time step [tau]")  # fmt: skip
     if rat:
         print()
         print(f"{'N':>5} {'from N':>6} {'t_step ratio':>12} {'O(N^2) ratio':>12} "
@@ -328,6 +349,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"pyhybrid {info['pyhybrid']} core {info['core_version']} build "
           f"{info['core_build_hash']}; python {info['python']}, numpy {info['numpy']}; "
           f"{info['platform']}, {info['cpu_count']} cpus")  # fmt: skip
+    if info["core_source_hash"] not in (None, info["core_build_hash"]):
+        print(f"note: the loaded core is older than the C sources ({info['core_source_hash']})")
     print(f"q = {args.q}, v = {args.v}, seed = {args.seed}, {args.collisions} collisions per "
           f"size, d_init factor {args.d_init_factor}, max_steps "
           f"{'auto' if args.max_steps is None else args.max_steps}")  # fmt: skip

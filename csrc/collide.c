@@ -1,14 +1,17 @@
 /*
- * collide.c -- one collision of two agglomerates with the resolved DEM ("paper" mode):
- * setup on the Coulomb orbit, midpoint integration, end criterion and fragments
- * (physics.md section 7; time step of section 5).
+ * collide.c -- one collision of two agglomerates: setup on the Coulomb orbit, midpoint
+ * integration, end criterion and fragments (physics.md section 7; time step of section 5).
+ * "paper" mode integrates the resolved DEM throughout; "fast" mode hands quiescent,
+ * well-separated agglomerates over to the rigid-body phases of fast.c.
  */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <gsl/gsl_errno.h>
+#include <time.h>
 
 #include "internal.h"
 #include "vec.h"
@@ -214,6 +217,18 @@ static void trace_row(const hyb_ws *w, const hyb_params *p, const hyb_setup *s,
     out->n_trace++;
 }
 
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* fast mode: may the current fragments move as rigid bodies? (all quiescent, far apart) */
+static int may_freeze(hyb_ws *w, const hyb_params *p) {
+    if (!hyb_fragments_all_quiet(w, p->temperature)) return 0;
+    return w->nfrag < 2 || hyb_fragments_min_gap(w) > p->freeze_gap_factor * p->switch_gap;
+}
+
 static int touching_between_bodies(const hyb_ws *w) {
     const int n = w->n;
     for (int c = 0; c < w->nc; c++) {
@@ -233,6 +248,8 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     hyb_status status = HYB_OK;
     hyb_ws w;
     memset(&w, 0, sizeof w);
+    hyb_bodies rb;
+    memset(&rb, 0, sizeof rb);
     out->message[0] = '\0';
     out->n_trace = 0;
     out->capped = 0;
@@ -291,16 +308,51 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     out->first_contact_time = NAN;
     out->recede_time = NAN;
     out->dt_min = p->dt_max;
+    out->rigid_steps = 0;
+    out->n_freeze = out->n_unfreeze = 0;
+    out->rigid_time = out->wall_dem = out->wall_rigid = 0.0;
+    const int fast = s->mode == HYB_MODE_FAST;
+    if (s->mode != HYB_MODE_PAPER && !fast) FAIL(HYB_ERR_INPUT, "unknown mode %d", s->mode);
 
     const double t_cap = p->t_cap_factor * d_init / v_init;
-    double t = 0.0, t_quiet = -1.0;
+    double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now();
     long steps = 0;
+    int rigid = 0;
+    hyb_fragments(&w);
+    /* bodies from a previous collision ended quiescent: freeze them at once if they still are */
+    if (fast && may_freeze(&w, p)) rigid = 1;
     if (s->trace_every > 0) {
         double g0;
         if (!hyb_candidates_build(&w, p->dt_max, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
         trace_row(&w, p, s, out, 0.0, 0.0);
     }
     for (;;) {
+        if (rigid) {
+            double t_enter = t, w_enter = now();
+            out->wall_dem += w_enter - wall0;
+            if (!hyb_bodies_freeze(&w, &rb)) FAIL(HYB_ERR_NOMEM, "out of memory (freezing)");
+            out->n_freeze++;
+            hyb_bodies_ctl ctl = {t_cap, &out->recede_time, 0};
+            int why = hyb_bodies_run(&rb, p, &ctl, &t);
+            hyb_bodies_unfreeze(&w, &rb);
+            hyb_bodies_free(&rb);
+            rigid = 0;
+            out->rigid_steps += ctl.steps;
+            out->rigid_time += t - t_enter;
+            wall0 = now();
+            out->wall_rigid += wall0 - w_enter;
+            hyb_fragments(&w);
+            if (why == HYB_PHASE_NOMEM) FAIL(HYB_ERR_NOMEM, "out of memory (rigid phase)");
+            if (why == HYB_PHASE_NUMERIC)
+                FAIL(HYB_ERR_NUMERIC, "rigid-body integration failed at t = %g", t);
+            if (why == HYB_PHASE_END) break;
+            if (why == HYB_PHASE_CAP) {
+                out->capped = 1;
+                break;
+            }
+            out->n_unfreeze++; /* a gap closed below switch_gap: back to the resolved DEM */
+            t_quiet_all = -1.0;
+        }
         double g_max;
         if (!hyb_candidates_build(&w, p->dt_max, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
         /* section 5: dt = min(t_c(g_max) / n_c, dt_max) */
@@ -337,7 +389,14 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             out->capped = 2;
             break;
         }
+        if (fast && hyb_fragments_all_quiet(&w, p->temperature)) {
+            if (t_quiet_all < 0) t_quiet_all = t;
+            if (t - t_quiet_all >= p->temperature_window && may_freeze(&w, p)) rigid = 1;
+        } else {
+            t_quiet_all = -1.0;
+        }
     }
+    out->wall_dem += now() - wall0;
 
     /* outputs: final state, fragments, touching pairs with their springs */
     out->steps = steps;
@@ -365,6 +424,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
                HYB_SPRING_LEN * sizeof(double));
     }
 done:
+    hyb_bodies_free(&rb);
     hyb_ws_free(&w);
     return status;
 }

@@ -99,3 +99,45 @@ double hyb_fragment_max_temperature(const hyb_ws *w, int f) {
     }
     return tmax;
 }
+
+int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
+    /* one pass for all fragments: angular momentum and inertia about each CoM, then each
+     * particle's kinetic energy in its fragment's co-moving, co-rotating frame (section 6) */
+    const int n = w->n, nf = w->nfrag;
+    const double *u = w->u;
+    double *acc = w->fscratch; /* per fragment: L (3), I (9), Omega (3) */
+    memset(acc, 0, 15 * (size_t)nf * sizeof(double));
+    for (int k = 0; k < n; k++) {
+        const double *fr = w->frag + 7 * w->label[k];
+        double *L = acc + 15 * w->label[k], *I = L + 3;
+        double s[3], dv[3], sxv[3];
+        for (int a = 0; a < 3; a++) {
+            s[a] = u[a * n + k] - fr[1 + a];
+            dv[a] = u[(3 + a) * n + k] - fr[4 + a];
+        }
+        v3_cross(s, dv, sxv);
+        double s2 = v3_dot(s, s);
+        for (int a = 0; a < 3; a++) {
+            L[a] += sxv[a] + HYB_I_P * u[(6 + a) * n + k];
+            for (int b = 0; b < 3; b++) I[3 * a + b] += (a == b ? s2 + HYB_I_P : 0.0) - s[a] * s[b];
+        }
+    }
+    for (int f = 0; f < nf; f++) {
+        double *L = acc + 15 * f, Iinv[9];
+        if (!m3_inverse(L + 3, Iinv)) return 0;
+        m3_apply(Iinv, L, L + 12);
+    }
+    for (int k = 0; k < n; k++) {
+        const double *fr = w->frag + 7 * w->label[k], *Om = acc + 15 * w->label[k] + 12;
+        double s[3], oxs[3], e = 0.0;
+        for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
+        v3_cross(Om, s, oxs);
+        for (int a = 0; a < 3; a++) {
+            double dv = u[(3 + a) * n + k] - fr[4 + a] - oxs[a];
+            double dw = u[(6 + a) * n + k] - Om[a];
+            e += 0.5 * dv * dv + 0.5 * HYB_I_P * dw * dw;
+        }
+        if (!(e < temperature)) return 0;
+    }
+    return 1;
+}

@@ -51,7 +51,14 @@ typedef struct {
     double temperature_window;       /* time the threshold must hold (section 6) */
     double max_initial_overlap;      /* reject inputs whose particles overlap by more than this */
     int classic_sds;                 /* 0: continuous C-SDS (default); 1: Luding's reset */
+    /* fast mode (architecture.md "Collision phases") */
+    double switch_gap;               /* hand over to the resolved DEM below this gap [d] */
+    double freeze_gap_factor;        /* freeze again only above factor * switch_gap */
+    double ode_eps_rel, ode_eps_abs; /* error control of the adaptive rigid-body integrator */
+    double multipole_distance_factor;/* multipoles between rigid bodies beyond this x rho_max */
 } hyb_params;
+
+typedef enum { HYB_MODE_PAPER = 0, HYB_MODE_FAST = 1 } hyb_mode;
 
 /* A view of one agglomerate: positions relative to its centre of mass, velocities in its
  * centre-of-mass frame, angular velocities, charges, and its internal contacts with their
@@ -70,6 +77,7 @@ typedef struct {
     double v;                  /* free relative speed at infinite separation [d/tau] */
     double b;                  /* asymptotic impact parameter [d] */
     double rot_a[9], rot_b[9]; /* rotation matrices applied to the two bodies (row-major) */
+    int mode;                  /* hyb_mode */
     long max_steps;            /* stop after this many steps (0: no limit); flagged as capped */
     int trace_every;           /* record a trace row every this many steps (0: no trace) */
     int trace_capacity;        /* rows available in trace */
@@ -100,6 +108,10 @@ typedef struct {
     double max_overlap;        /* largest overlap seen [d] */
     double dt_min;             /* smallest step taken [tau] */
     int capped;                /* 1: hit t_cap, 2: hit max_steps */
+    long rigid_steps;          /* adaptive steps of the rigid-body phases (fast mode) */
+    int n_freeze, n_unfreeze;  /* hand-overs between the resolved DEM and rigid phases */
+    double rigid_time;         /* simulated time spent in rigid phases [tau] */
+    double wall_dem, wall_rigid; /* wall-clock seconds in the two kinds of phase */
     int n_trace;               /* trace rows written */
     char message[HYB_MSG_LEN];
 } hyb_result;
@@ -140,6 +152,134 @@ double hyb_contact_time(const hyb_params *p, double g);
 
 const char *hyb_version(void);
 const char *hyb_build_hash(void);
+
+/* --- multipoles and rigid bodies (physics.md sections 4-5) --- */
+
+#define HYB_RIGID_BODY_DOF 13  /* derivative of a rigid body: X (3), V (3), q (4), L (3) */
+#define HYB_RIGID_BODY_WORK 19 /* doubles of work space per body for hyb_rigid_body_step */
+
+/* Multipole moments about a body's CoM (section 1): total charge Q, dipole p, traceless
+ * quadrupole theta (row-major 3x3, symmetric).  13 contiguous doubles. */
+typedef struct {
+    double Q;
+    double p[3];
+    double theta[9];
+} hyb_multipole;
+
+/* A rigid (frozen) agglomerate (sections 5-6).  q = (w, x, y, z) is the unit quaternion that
+ * maps body-frame vectors to the lab frame (v_lab = R(q) v_body); L is the angular momentum
+ * about the CoM in the lab frame; I_b the inertia tensor about the CoM in the body frame
+ * (including each sphere's own (2/5) m R^2) and I_b_inv its inverse; moments_b the body-frame
+ * multipoles. */
+typedef struct {
+    double M;
+    double X[3], V[3];
+    double q[4];
+    double L[3];
+    double I_b[9], I_b_inv[9];
+    hyb_multipole moments_b;
+} hyb_rigid_body;
+
+/* Forces F (nb * 3) and torques J about each CoM (nb * 3, lab frame) on nb rigid bodies in
+ * the given state at time t; user is passed through.  Must write every entry. */
+typedef hyb_status (*hyb_rigid_body_force_fn)(void *user, double t, int nb,
+                                              const hyb_rigid_body *bodies, double *F, double *J);
+
+/* Q, p, theta of n point charges at pos (n * 3, relative to the CoM), section 1.
+ * HYB_ERR_INPUT for bad arguments or non-finite results. */
+hyb_status hyb_moments(int n, const double *pos, const double *charge, double *Q, double p[3],
+                       double theta[9]);
+
+/* Body-frame moments to the lab frame: p = R p_b, theta = R theta_b R^T (section 4).
+ * body and lab may be the same struct. */
+void hyb_multipole_rotate(const double R[9], const hyb_multipole *body, hyb_multipole *lab);
+
+/* Field E of a source at displacement x (!= 0) from its CoM, its gradient G[3g+d] = dE_g/dx_d
+ * and second derivatives H[9g+3d+e] = d2E_g/dx_d dx_e (section 4); G and H may be NULL. */
+void hyb_multipole_field(const hyb_multipole *src, const double x[3], double E[3], double G[9],
+                         double H[27]);
+
+/* Force F on the target and torque J about the target's CoM, all nine source/target order
+ * combinations, x = X_target - X_source (section 4).  The reaction on the source is
+ * F_src = -F, J_src = -J - x cross F. */
+void hyb_multipole_interaction(const hyb_multipole *src, const hyb_multipole *tgt,
+                               const double x[3], double F[3], double J[3]);
+
+/* Interaction energy of the same nine terms: U = Q' phi + p'.grad phi + (1/6) theta' : grad
+ * grad phi at x = X_target - X_source (F = -dU/dx). */
+double hyb_multipole_energy(const hyb_multipole *src, const hyb_multipole *tgt,
+                            const double x[3]);
+
+/* A rigid source with CoM X acting on n point charges (section 4): force (n * 3) receives
+ * F_k = q_k E(x_k - X); F_src and J_src (may be NULL) the reaction on the source,
+ * -sum F_k and -sum (x_k - X) x F_k. */
+void hyb_multipole_charges(const hyb_multipole *src, const double X[3], int n,
+                           const double *pos, const double *charge, double *force,
+                           double F_src[3], double J_src[3]);
+
+/* Exact pairwise Coulomb force on a target body and torque about its CoM from a source body
+ * (section 4 Choice); positions relative to each CoM in the lab frame, x = X_t - X_s. */
+void hyb_pairwise_interaction(int n_src, const double *pos_src, const double *q_src, int n_tgt,
+                              const double *pos_tgt, const double *q_tgt, const double x[3],
+                              double F[3], double J[3]);
+
+/* Rotation matrix (row-major) of a quaternion (w, x, y, z); q is normalised first. */
+void hyb_quat_to_matrix(const double q[4], double R[9]);
+
+/* dq/dt = (1/2) (0, omega) (x) q for a lab-frame angular velocity omega (section 5). */
+void hyb_quat_derivative(const double q[4], const double omega[3], double dq[4]);
+
+/* omega = R I_b^-1 R^T L (lab frame), section 5. */
+void hyb_rigid_body_omega(const hyb_rigid_body *b, double omega[3]);
+
+/* Kinetic energy M V^2 / 2 + L.omega / 2. */
+double hyb_rigid_body_energy(const hyb_rigid_body *b);
+
+/* Lab-frame moments of a body: moments_b rotated by R(q). */
+void hyb_rigid_body_moments(const hyb_rigid_body *b, hyb_multipole *lab);
+
+/* Time derivative d (HYB_RIGID_BODY_DOF) of a body under force F and torque J (either may be NULL:
+ * zero): dX/dt = V, dV/dt = F/M, dq/dt = (1/2) (0, omega) (x) q, dL/dt = J (section 5). */
+void hyb_rigid_body_derivative(const hyb_rigid_body *b, const double F[3], const double J[3],
+                               double d[13]);
+
+/* out = b0 + h d, quaternion renormalised; out may be b0.  With hyb_rigid_body_derivative these are
+ * the stages of the midpoint method for a caller that integrates rigid bodies together with
+ * other variables. */
+void hyb_rigid_body_advance(const hyb_rigid_body *b0, const double d[13], double h,
+                            hyb_rigid_body *out);
+
+/* One explicit midpoint step (section 5) of nb bodies from time t under the forces of fn
+ * (NULL: free motion), evaluated at t and t + dt/2.  scratch: nb bodies, work:
+ * HYB_RIGID_BODY_WORK * nb doubles, both caller-owned (nothing is allocated).  msg may be NULL. */
+hyb_status hyb_rigid_body_step(int nb, hyb_rigid_body *bodies, double t, double dt,
+                               hyb_rigid_body_force_fn fn, void *user, hyb_rigid_body *scratch,
+                               double *work, char *msg);
+
+/* A hyb_rigid_body_force_fn: mutual multipole forces and torques of all pairs (section 4); user
+ * and t are unused. */
+hyb_status hyb_rigid_body_multipole_forces(void *user, double t, int nb,
+                                           const hyb_rigid_body *bodies, double *F, double *J);
+
+/* steps midpoint steps of nb bodies, free (interact = 0) or under their mutual multipole
+ * interaction (interact = 1).  For tests and the rigid phases of a collision. */
+hyb_status hyb_rigid_body_evolve(int nb, hyb_rigid_body *bodies, double dt, long steps,
+                                 int interact, char *msg);
+
+/* Torque-free top (section 10) from q = identity, L = L0: energy (steps + 1) and lab-frame
+ * L ((steps + 1) * 3) histories and the final quaternion q_out (4); any output may be NULL. */
+hyb_status hyb_rigid_free_top(const double I_b[9], const double L0[3], double dt, long steps,
+                              double *energy_out, double *L_out, double *q_out, char *msg);
+
+/* Freezing (section 6) of n unit-mass spheres: the body (q = identity, body frame = lab frame)
+ * and the body-frame offsets s_k = x_k - X (n * 3).  charge (n) may be NULL (no moments). */
+hyb_status hyb_rigid_body_freeze(int n, const double *pos, const double *vel,
+                                 const double *omega, const double *charge, hyb_rigid_body *body,
+                                 double *offsets, char *msg);
+
+/* Unfreezing (section 6): x_k = X + R s_k, v_k = V + omega x R s_k, w_k = omega. */
+hyb_status hyb_rigid_body_unfreeze(const hyb_rigid_body *body, int n, const double *offsets,
+                                   double *pos, double *vel, double *omega);
 
 #ifdef __cplusplus
 }

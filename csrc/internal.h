@@ -36,6 +36,7 @@ typedef struct {
     int *parent, *label;   /* fragments (connected components of the contact graph) */
     int nfrag;
     double *frag;          /* per fragment: M, X (3), V (3) */
+    double *fscratch;      /* per fragment: 15 doubles of scratch */
     double max_overlap;
 } hyb_ws;
 
@@ -72,5 +73,41 @@ void hyb_ws_momenta(const hyb_ws *w, double P[3], double L[3]);
 int hyb_fragments(hyb_ws *w);
 int hyb_fragments_receding(const hyb_ws *w);
 double hyb_fragment_max_temperature(const hyb_ws *w, int f);
+int hyb_fragments_all_quiet(hyb_ws *w, double temperature);
+
+/* fast.c: rigid-body phases of the fast mode */
+typedef struct {
+    int nb;               /* bodies */
+    int *start;           /* members of body f: members[start[f] .. start[f+1]) */
+    int *members;         /* particle indices grouped by body */
+    double *s;            /* body-frame offsets of the members (3 each) */
+    double *qk;           /* member charges */
+    double *mass, *Iinv;  /* per body: M, inverse body-frame inertia (9) */
+    double *smax;         /* per body: largest |s_k| */
+    double *world;        /* scratch: world positions of the members */
+    double *y;            /* ODE state: X, P, q, L per body */
+} hyb_bodies;
+
+typedef struct {
+    double t_cap;
+    double *recede_time;  /* t_r, set when first found (NaN before) */
+    long steps;
+} hyb_bodies_ctl;
+
+enum { HYB_PHASE_GAP = 0, HYB_PHASE_END, HYB_PHASE_CAP, HYB_PHASE_NUMERIC, HYB_PHASE_NOMEM };
+
+int hyb_bodies_freeze(hyb_ws *w, hyb_bodies *rb);
+void hyb_bodies_unfreeze(hyb_ws *w, const hyb_bodies *rb);
+void hyb_bodies_free(hyb_bodies *rb);
+int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, double *t);
+double hyb_fragments_min_gap(const hyb_ws *w);
+
+/* multipole.c (section 4): a rigid source with CoM X acting on n point charges in
+ * struct-of-arrays layout; adds F_k = q_k E(x_k - X) to (fx, fy, fz) and the reaction
+ * -sum F_k, -sum (x_k - X) x F_k to F_src, J_src (either may be NULL). */
+void hyb_multipole_add_charges(const hyb_multipole *src, const double X[3], int n,
+                               const double *x, const double *y, const double *z,
+                               const double *q, double *fx, double *fy, double *fz,
+                               double F_src[3], double J_src[3]);
 
 #endif

@@ -34,6 +34,11 @@ void hyb_params_default(hyb_params *p) {
     p->temperature_window = 0.2;   /* section 6 Choice */
     p->max_initial_overlap = 0.1;
     p->classic_sds = 0;
+    p->switch_gap = 2.0;
+    p->freeze_gap_factor = 1.5;
+    p->ode_eps_rel = 1e-10;
+    p->ode_eps_abs = 1e-12;
+    p->multipole_distance_factor = 3.0; /* section 4: exact sum inside 3 rho_max */
 }
 
 #define CHECK(cond, name, val)                                                         \
@@ -81,6 +86,13 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
               p->max_initial_overlap < 0.5,
           "max_initial_overlap", p->max_initial_overlap);
     CHECK(p->classic_sds == 0 || p->classic_sds == 1, "classic_sds", p->classic_sds);
+    CHECK(isfinite(p->switch_gap) && p->switch_gap > 0, "switch_gap", p->switch_gap);
+    CHECK(isfinite(p->freeze_gap_factor) && p->freeze_gap_factor >= 1, "freeze_gap_factor",
+          p->freeze_gap_factor);
+    CHECK(isfinite(p->ode_eps_rel) && p->ode_eps_rel > 0, "ode_eps_rel", p->ode_eps_rel);
+    CHECK(isfinite(p->ode_eps_abs) && p->ode_eps_abs > 0, "ode_eps_abs", p->ode_eps_abs);
+    CHECK(isfinite(p->multipole_distance_factor) && p->multipole_distance_factor >= 0,
+          "multipole_distance_factor", p->multipole_distance_factor);
     return HYB_OK;
 }
 

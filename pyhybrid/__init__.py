@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from .agglomerate import Agglomerate, dimer, monomer, static_overlap
 from .collision import CollisionResult, collide, max_impact_parameter, random_rotation
+from .config import ConfigError, KMCConfig, load_config
 from .core import core_build_hash, core_version
 from .errors import (
     CapacityError,
@@ -15,6 +16,8 @@ from .errors import (
     NoCollision,
     NumericalError,
 )
+from .io import PopulationRecord, read_population
+from .kmc import KMCError, Population, evolve
 from .params import SI, ContactParams
 
 __version__ = "0.1.0"
@@ -39,4 +42,12 @@ __all__ = [
     "monomer",
     "random_rotation",
     "static_overlap",
+    "ConfigError",
+    "KMCConfig",
+    "KMCError",
+    "Population",
+    "PopulationRecord",
+    "evolve",
+    "load_config",
+    "read_population",
 ]

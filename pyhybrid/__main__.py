@@ -4,6 +4,9 @@ Commands
 --------
 demo
     One collision of two neutral dimers at the paper's relative velocity; prints the outcome.
+evolve
+    Evolve one population of a config to its end time (KMC + collisions, physics.md
+    section 8); writes one HDF5 file, resumes from its checkpoint when rerun.
 """
 
 from __future__ import annotations
@@ -26,8 +29,10 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"collision of two dimers, q = {args.q} q_ref, v = {args.v} d/tau, seed {args.seed}")
     print(f"  impact parameter b = {s['impact_parameter']:.4f} d, v_init = {s['v_init']:.4f} d/tau")
     print(f"  outcome sizes: {sorted((f.size for f in res.fragments), reverse=True)}")
-    print(f"  {s['steps']} DEM steps, {s['simulated_time']:.3f} tau simulated, "
-          f"{s['wall_time'] * 1e3:.1f} ms wall")  # fmt: skip
+    print(
+        f"  {s['steps']} DEM steps, {s['simulated_time']:.3f} tau simulated, "
+        f"{s['wall_time'] * 1e3:.1f} ms wall"
+    )
     print(f"  energy dissipated: {s['energy_dissipated']:.5f} m d^2/tau^2")
     if args.json:
         keep = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}
@@ -35,9 +40,35 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evolve(args: argparse.Namespace) -> int:
+    import logging
+
+    from .config import ConfigError, load_config
+    from .kmc import Interrupted, evolve
+
+    logging.basicConfig(
+        level=getattr(logging, args.log_level),
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        config = load_config(args.config)
+        config.check_run(args.charge, args.population)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        evolve(config, args.charge, args.population, args.out, progress=not args.no_progress)
+    except Interrupted as exc:
+        return 128 + exc.signum
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m pyhybrid", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser = argparse.ArgumentParser(
+        prog="python -m pyhybrid",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="one dimer-dimer collision")
     demo.add_argument("--q", type=float, default=1.0, help="charge factor q/q_ref (default 1)")
@@ -45,6 +76,18 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=1)
     demo.add_argument("--json", action="store_true", help="also print all diagnostics")
     demo.set_defaults(func=_demo)
+    ev = sub.add_parser("evolve", help="evolve one population (KMC) to its end time")
+    ev.add_argument("--config", required=True, help="YAML config file (its 'kmc' section)")
+    ev.add_argument(
+        "--charge", type=float, required=True, help="charge factor q/q_ref, one of kmc.charges"
+    )
+    ev.add_argument(
+        "--population", type=int, required=True, help="population index, 0 .. kmc.populations - 1"
+    )
+    ev.add_argument("--out", required=True, help="output HDF5 file (checkpoint: <out>.ckpt)")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
+    ev.set_defaults(func=_evolve)
     return parser
 
 

@@ -61,7 +61,17 @@ ffibuilder.set_source(
     include_dirs=[str(CSRC)] + [f[2:] for f in _pkg_config("--cflags-only-I")],
     library_dirs=[f[2:] for f in _pkg_config("--libs-only-L")],
     libraries=[f[2:] for f in _pkg_config("--libs-only-l")],
-    extra_compile_args=["-O3", "-std=c11", "-fopenmp-simd", "-ffp-contract=off", "-fno-math-errno", "-Wall", "-Wno-unknown-pragmas"],
+    # no FMA contraction and no errno from sqrt: the Coulomb loop vectorises and gives the
+    # same bits in every instruction-set clone (csrc/coulomb.c)
+    extra_compile_args=[
+        "-O3",
+        "-std=c11",
+        "-fopenmp-simd",
+        "-ffp-contract=off",
+        "-fno-math-errno",
+        "-Wall",
+        "-Wno-unknown-pragmas",
+    ],
     define_macros=[("HYB_BUILD_HASH", f'"{BUILD_HASH}"')],
 )
 

@@ -141,6 +141,14 @@ def ballistic_agglomerate(
     connected, for q > 0.  For q = 0 there is no Coulomb binding and xi_eq = 0: the spheres
     are tangent (centre distance d to round-off), so the contact list is not meaningful.
 
+    The agglomerate is not in many-body mechanical equilibrium: xi_eq balances the pair
+    attraction only, while the other particles add forces of the same order (like-signed
+    neighbours push, unbonded opposite-signed ones pull), and the model has no adhesion
+    (physics.md sections 2-4).  For n of 10 to 500 about 7 to 21 % of the contacts start with
+    a net separating Coulomb force.  Simulated on its own it rattles for some tau (contacts
+    open and close again, opposite-signed neighbours snap together) before settling, and it
+    can lose a particle.  Relax it first where a quiescent agglomerate is needed.
+
     Parameters
     ----------
     n : int

@@ -16,7 +16,7 @@ from .errors import NoCollision
 from .kinetics import coulomb_cross_section
 from .params import ContactParams
 
-MODES = ("paper",)
+MODES = tuple(core.MODES)
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -129,7 +129,7 @@ def collide(
     if not isinstance(a, Agglomerate) or not isinstance(b, Agglomerate):
         raise ValueError("a and b must be Agglomerate instances")
     if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r} (fast mode: not yet)")
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     if a.q != b.q:
         raise ValueError(f"a and b must share the charge magnitude q, got {a.q} and {b.q}")
     v = float(v)
@@ -165,6 +165,7 @@ def collide(
         impact_parameter,
         rot_a,
         rot_b,
+        mode=mode,
         max_steps=max_steps,
         trace_every=trace_every,
     )

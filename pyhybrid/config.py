@@ -182,16 +182,18 @@ class KMCConfig:
         """YAML text of :meth:`to_dict` under the ``kmc`` key (a valid config file)."""
         return yaml.safe_dump({SECTION: self.to_dict()}, sort_keys=False)
 
-    def check_run(self, charge: float, population: int) -> None:
-        """Check that ``charge`` is one of :attr:`charges` and ``population`` one of the
-        indices 0 .. populations - 1.
+    def check_run(self, charge: float, population: int) -> float:
+        """Check that ``charge`` is one of :attr:`charges` (to 1e-9 relative) and
+        ``population`` one of the indices 0 .. populations - 1; return the configured
+        charge factor.
 
         Raises
         ------
         ConfigError
             Naming the key the value does not belong to.
         """
-        if charge_key(charge) not in {charge_key(q) for q in self.charges}:
+        match = [q for q in self.charges if math.isclose(q, float(charge), rel_tol=1e-9)]
+        if not match:
             raise ConfigError(f"charge {charge!r} is not in config key '{SECTION}.charges' "
                               f"{list(self.charges)}")  # fmt: skip
         if isinstance(population, bool) or not isinstance(population, int):
@@ -200,6 +202,7 @@ class KMCConfig:
             raise ConfigError(f"population index {population} is outside 0 .. "
                               f"{self.populations - 1} (config key '{SECTION}.populations' "
                               f"= {self.populations})")  # fmt: skip
+        return match[0]
 
 
 # --------------------------------------------------------------------------------------------
@@ -330,25 +333,32 @@ def parse_config(data: Any, *, prefix: str = SECTION, _recheck: bool = True) -> 
         out_times = list(out_times)
     values: dict[str, Any] = {
         "seed": _int(get("seed"), key("seed"), 0),
-        "charges": _charges(list(get("charges")) if isinstance(get("charges"), tuple)
-                            else get("charges"), key("charges")),  # fmt: skip
+        "charges": _charges(
+            list(get("charges")) if isinstance(get("charges"), tuple) else get("charges"),
+            key("charges"),
+        ),  # fmt: skip
         "populations": _int(get("populations"), key("populations"), 1),
         "n_dimers": _int(get("n_dimers"), key("n_dimers"), 2),
         "t_end_yr": t_end,
         "output_times_yr": _output_times(out_times, key("output_times_yr"), t_end),
-        "relative_velocity": _choice(get("relative_velocity"), key("relative_velocity"),
-                                     RELATIVE_VELOCITY_MODELS),  # fmt: skip
+        "relative_velocity": _choice(
+            get("relative_velocity"), key("relative_velocity"), RELATIVE_VELOCITY_MODELS
+        ),  # fmt: skip
         "backend": _choice(get("backend"), key("backend"), BACKENDS),
         "kernel": _choice(get("kernel"), key("kernel"), KERNELS),
-        "constant_kernel": _number(get("constant_kernel"), key("constant_kernel"), low=0.0,
-                                   strict=True),  # fmt: skip
+        "constant_kernel": _number(
+            get("constant_kernel"), key("constant_kernel"), low=0.0, strict=True
+        ),  # fmt: skip
         "top_up": _bool(get("top_up"), key("top_up")),
-        "collision_mode": _choice(get("collision_mode"), key("collision_mode"),
-                                  tuple(COLLISION_MODES)),  # fmt: skip
-        "checkpoint_every_collisions": _int(get("checkpoint_every_collisions"),
-                                            key("checkpoint_every_collisions"), 0),  # fmt: skip
-        "checkpoint_every_seconds": _number(get("checkpoint_every_seconds"),
-                                            key("checkpoint_every_seconds"), low=0.0),  # fmt: skip
+        "collision_mode": _choice(
+            get("collision_mode"), key("collision_mode"), tuple(COLLISION_MODES)
+        ),  # fmt: skip
+        "checkpoint_every_collisions": _int(
+            get("checkpoint_every_collisions"), key("checkpoint_every_collisions"), 0
+        ),  # fmt: skip
+        "checkpoint_every_seconds": _number(
+            get("checkpoint_every_seconds"), key("checkpoint_every_seconds"), low=0.0
+        ),  # fmt: skip
         "gas": _params(get("gas"), key("gas"), GasParams),
         "contact": _params(get("contact"), key("contact"), ContactParams),
     }

@@ -49,6 +49,9 @@ TRACE_COLUMNS = (
 
 Array = NDArray[np.float64]
 
+#: collision modes of the core (csrc/hyb.h hyb_mode)
+MODES = {"paper": lib.HYB_MODE_PAPER, "fast": lib.HYB_MODE_FAST}
+
 
 def core_version() -> str:
     return ffi.string(lib.hyb_version()).decode()
@@ -234,6 +237,7 @@ def collide_raw(
     rot_a: Array,
     rot_b: Array,
     *,
+    mode: str = "paper",
     max_steps: int = 0,
     trace_every: int = 0,
     trace_capacity: int = 100_000,
@@ -261,6 +265,7 @@ def collide_raw(
     for k in range(9):
         setup.rot_a[k] = float(rot_a.flat[k])
         setup.rot_b[k] = float(rot_b.flat[k])
+    setup.mode = MODES[mode]
     setup.max_steps = int(max_steps)
     trace = np.zeros((trace_capacity if trace_every > 0 else 0, len(TRACE_COLUMNS)))
     setup.trace_every = int(trace_every)
@@ -289,6 +294,13 @@ def collide_raw(
         "max_overlap": out.max_overlap,
         "dt_min": out.dt_min,
         "capped": int(out.capped),
+        "resolved_steps": int(out.steps),
+        "rigid_steps": int(out.rigid_steps),
+        "n_freeze": int(out.n_freeze),
+        "n_unfreeze": int(out.n_unfreeze),
+        "rigid_time": out.rigid_time,
+        "wall_time_resolved": out.wall_dem,
+        "wall_time_rigid": out.wall_rigid,
         "energies_initial": dict(zip(ENERGY_NAMES, list(out.energy_initial), strict=True)),
         "energies_final": dict(zip(ENERGY_NAMES, list(out.energy_final), strict=True)),
         "momentum_initial": np.array(list(out.momentum_initial)),

@@ -22,9 +22,14 @@ SI = {
 #: fields that must be strictly positive (the others only non-negative), and lower bounds
 _POSITIVE = frozenset(
     "k_n k_t gamma_t k_r gamma_r k_s gamma_s rolling_radius dt_max contact_time_coeff "
-    "t_cap_factor temperature max_initial_overlap".split()
+    "t_cap_factor temperature max_initial_overlap switch_gap ode_eps_rel ode_eps_abs".split()
 )
-_LOWER = {"steps_per_contact": 1.0, "d_init_factor": 2.0, "end_factor": 1.0}
+_LOWER = {
+    "steps_per_contact": 1.0,
+    "d_init_factor": 2.0,
+    "end_factor": 1.0,
+    "freeze_gap_factor": 1.0,
+}
 
 
 @dataclass(frozen=True)
@@ -50,6 +55,14 @@ class ContactParams:
     temperature_window : time the threshold must hold [tau] (section 6 Choice: 0.2).
     max_initial_overlap : inputs whose particles overlap more than this are rejected [d].
     classic_sds : use Luding's discrete reset instead of the continuous C-SDS (section 3).
+    switch_gap : fast mode: below this particle gap between agglomerates the resolved DEM
+        takes over from the rigid-body phase [d].
+    freeze_gap_factor : fast mode: agglomerates freeze again only when every gap exceeds
+        freeze_gap_factor * switch_gap (hysteresis).
+    ode_eps_rel, ode_eps_abs : error tolerances of the adaptive rigid-body integrator.
+    multipole_distance_factor : rigid bodies farther apart than this times the larger
+        extent interact through multipoles, closer through the exact pairwise sum
+        (physics.md section 4).
     """
 
     k_n: float = 5e5
@@ -76,6 +89,11 @@ class ContactParams:
     temperature_window: float = 0.2
     max_initial_overlap: float = 0.1
     classic_sds: bool = False
+    switch_gap: float = 2.0
+    freeze_gap_factor: float = 1.5
+    ode_eps_rel: float = 1e-10
+    ode_eps_abs: float = 1e-12
+    multipole_distance_factor: float = 3.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -113,8 +113,7 @@ def test_same_inputs_give_bitwise_identical_outputs() -> None:
             "velocity",
         ):
             assert np.array_equal(getattr(f, name), getattr(g, name))
-    s1, s2 = dict(r1.stats), dict(r2.stats)
-    s1.pop("wall_time"), s2.pop("wall_time")
+    s1, s2 = ({k: v for k, v in r.stats.items() if not k.startswith("wall_time")} for r in (r1, r2))
     np.testing.assert_equal(s1, s2)  # exact; NaN equals NaN
 
 
