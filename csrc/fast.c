@@ -20,19 +20,43 @@
 #include "internal.h"
 #include "vec.h"
 
-#define NY 13 /* X (3), P (3), q (4), L (3) per body */
+#define NY HYB_RIGID_BODY_DOF /* X (3), V (3), q (4), L (3) per body */
 
 void hyb_bodies_free(hyb_bodies *rb) {
     free(rb->start);
     free(rb->members);
     free(rb->s);
     free(rb->qk);
-    free(rb->mass);
-    free(rb->Iinv);
     free(rb->smax);
     free(rb->world);
+    free(rb->gather);
+    free(rb->b);
     free(rb->y);
+    free(rb->fj);
     memset(rb, 0, sizeof *rb);
+}
+
+/* ODE state <-> body structs */
+static void unpack(hyb_bodies *rb, const double *y) {
+    for (int f = 0; f < rb->nb; f++) {
+        const double *yb = y + NY * f;
+        hyb_rigid_body *b = rb->b + f;
+        memcpy(b->X, yb, 3 * sizeof(double));
+        memcpy(b->V, yb + 3, 3 * sizeof(double));
+        memcpy(b->q, yb + 6, 4 * sizeof(double));
+        memcpy(b->L, yb + 10, 3 * sizeof(double));
+    }
+}
+
+static void pack(const hyb_bodies *rb, double *y) {
+    for (int f = 0; f < rb->nb; f++) {
+        double *yb = y + NY * f;
+        const hyb_rigid_body *b = rb->b + f;
+        memcpy(yb, b->X, 3 * sizeof(double));
+        memcpy(yb + 3, b->V, 3 * sizeof(double));
+        memcpy(yb + 6, b->q, 4 * sizeof(double));
+        memcpy(yb + 10, b->L, 3 * sizeof(double));
+    }
 }
 
 int hyb_bodies_freeze(hyb_ws *w, hyb_bodies *rb) {
@@ -44,13 +68,13 @@ int hyb_bodies_freeze(hyb_ws *w, hyb_bodies *rb) {
     rb->members = calloc((size_t)n, sizeof(int));
     rb->s = calloc(3 * (size_t)n, sizeof(double));
     rb->qk = calloc((size_t)n, sizeof(double));
-    rb->mass = calloc((size_t)nb, sizeof(double));
-    rb->Iinv = calloc(9 * (size_t)nb, sizeof(double));
     rb->smax = calloc((size_t)nb, sizeof(double));
     rb->world = calloc(3 * (size_t)n, sizeof(double));
+    rb->gather = calloc(9 * (size_t)n, sizeof(double));
+    rb->b = calloc((size_t)nb, sizeof(hyb_rigid_body));
     rb->y = calloc(NY * (size_t)nb, sizeof(double));
-    if (!rb->start || !rb->members || !rb->s || !rb->qk || !rb->mass || !rb->Iinv ||
-        !rb->smax || !rb->world || !rb->y) {
+    if (!rb->start || !rb->members || !rb->s || !rb->qk || !rb->smax || !rb->world ||
+        !rb->gather || !rb->b || !rb->y) {
         hyb_bodies_free(rb);
         return 0;
     }
@@ -60,168 +84,129 @@ int hyb_bodies_freeze(hyb_ws *w, hyb_bodies *rb) {
     int *fill = w->parent; /* scratch: the union-find array is rebuilt before its next use */
     for (int f = 0; f < nb; f++) fill[f] = rb->start[f];
     for (int k = 0; k < n; k++) rb->members[fill[w->label[k]]++] = k;
-    /* section 6: M, V = mass-weighted mean, L = sum [s_k x (v_k - V) + (2/5) m R^2 w_k] */
+    /* section 6 (rigid.c): M, X, V, L, body-frame inertia, offsets, moments */
+    double *pos = rb->gather, *vel = pos + 3 * n, *om = vel + 3 * n;
     for (int f = 0; f < nb; f++) {
-        const double *fr = w->frag + 7 * f;
-        double *y = rb->y + NY * f, I[9] = {0};
-        rb->mass[f] = fr[0];
-        for (int a = 0; a < 3; a++) {
-            y[a] = fr[1 + a];
-            y[3 + a] = fr[0] * fr[4 + a];
-        }
-        y[6] = 1.0;
-        y[7] = y[8] = y[9] = 0.0;
-        double L[3] = {0, 0, 0}, smax = 0.0;
-        for (int m = rb->start[f]; m < rb->start[f + 1]; m++) {
-            int k = rb->members[m];
-            double s[3], dv[3], sxv[3];
+        const int m0 = rb->start[f], cnt = rb->start[f + 1] - m0;
+        for (int m = 0; m < cnt; m++) {
+            int k = rb->members[m0 + m];
             for (int a = 0; a < 3; a++) {
-                s[a] = u[a * n + k] - fr[1 + a];
-                dv[a] = u[(3 + a) * n + k] - fr[4 + a];
-                rb->s[3 * m + a] = s[a];
+                pos[3 * m + a] = u[a * n + k];
+                vel[3 * m + a] = u[(3 + a) * n + k];
+                om[3 * m + a] = u[(6 + a) * n + k];
             }
-            rb->qk[m] = w->q[k];
-            v3_cross(s, dv, sxv);
-            double s2 = v3_dot(s, s);
-            if (s2 > smax) smax = s2;
-            for (int a = 0; a < 3; a++) {
-                L[a] += sxv[a] + HYB_I_P * u[(6 + a) * n + k];
-                for (int b = 0; b < 3; b++) I[3 * a + b] += (a == b ? s2 + HYB_I_P : 0.0) - s[a] * s[b];
-            }
+            rb->qk[m0 + m] = w->q[k];
         }
-        rb->smax[f] = sqrt(smax);
-        for (int a = 0; a < 3; a++) y[10 + a] = L[a];
-        if (!m3_inverse(I, rb->Iinv + 9 * f)) {
+        if (hyb_rigid_body_freeze(cnt, pos, vel, om, rb->qk + m0, rb->b + f, rb->s + 3 * m0,
+                                  NULL) != HYB_OK) {
             hyb_bodies_free(rb);
             return 0;
         }
+        double smax = 0.0;
+        for (int m = m0; m < m0 + cnt; m++) smax = fmax(smax, v3_norm(rb->s + 3 * m));
+        rb->smax[f] = smax;
     }
+    pack(rb, rb->y);
     return 1;
 }
 
-static void body_omega(const hyb_bodies *rb, int f, const double *y, double R[9], double om[3]) {
-    const double *yb = y + NY * f;
-    double Lb[3];
-    quat_to_matrix(yb + 6, R);
-    m3_apply_t(R, yb + 10, Lb); /* omega = R I_b^-1 R^T L */
-    m3_apply(rb->Iinv + 9 * f, Lb, om);
-    m3_apply(R, om, om);
-}
-
-void hyb_bodies_unfreeze(hyb_ws *w, const hyb_bodies *rb) {
+void hyb_bodies_unfreeze(hyb_ws *w, hyb_bodies *rb) {
     const int n = w->n;
     double *u = w->u;
     int *body = w->parent; /* scratch: body of each particle */
+    double *pos = rb->gather, *vel = pos + 3 * n, *om = vel + 3 * n;
+    unpack(rb, rb->y);
     for (int f = 0; f < rb->nb; f++) {
-        double R[9], om[3];
-        body_omega(rb, f, rb->y, R, om);
-        const double *y = rb->y + NY * f;
-        for (int m = rb->start[f]; m < rb->start[f + 1]; m++) {
-            int k = rb->members[m];
-            double rs[3], oxs[3];
-            m3_apply(R, rb->s + 3 * m, rs);
-            v3_cross(om, rs, oxs);
+        const int m0 = rb->start[f], cnt = rb->start[f + 1] - m0;
+        hyb_rigid_body_unfreeze(rb->b + f, cnt, rb->s + 3 * m0, pos, vel, om);
+        for (int m = 0; m < cnt; m++) {
+            int k = rb->members[m0 + m];
             for (int a = 0; a < 3; a++) {
-                u[a * n + k] = y[a] + rs[a];
-                u[(3 + a) * n + k] = y[3 + a] / rb->mass[f] + oxs[a];
-                u[(6 + a) * n + k] = om[a];
+                u[a * n + k] = pos[3 * m + a];
+                u[(3 + a) * n + k] = vel[3 * m + a];
+                u[(6 + a) * n + k] = om[3 * m + a];
             }
             body[k] = f;
         }
     }
     /* springs were frozen in the lab frame at freezing (= body frame): rotate them along */
     for (int c = 0; c < w->nc; c++) {
-        double R[9], om[3], *s = w->sp + (size_t)c * HYB_SPRING_LEN;
-        body_omega(rb, body[w->ci[c]], rb->y, R, om);
+        double R[9], *s = w->sp + (size_t)c * HYB_SPRING_LEN;
+        hyb_quat_to_matrix(rb->b[body[w->ci[c]]].q, R);
         m3_apply(R, s, s);
         m3_apply(R, s + 3, s + 3);
     }
     w->nv = -1; /* positions jumped: rebuild the Verlet list */
 }
 
-/* World positions X + R s_k of every member. */
-static void update_world(hyb_bodies *rb, const double *y) {
+/* Member offsets rotated into the lab frame (relative to each CoM). */
+static void update_world(hyb_bodies *rb) {
     for (int f = 0; f < rb->nb; f++) {
         double R[9];
-        quat_to_matrix(y + NY * f + 6, R);
-        for (int m = rb->start[f]; m < rb->start[f + 1]; m++) {
-            double rs[3];
-            m3_apply(R, rb->s + 3 * m, rs);
-            for (int a = 0; a < 3; a++) rb->world[3 * m + a] = y[NY * f + a] + rs[a];
-        }
+        hyb_quat_to_matrix(rb->b[f].q, R);
+        for (int m = rb->start[f]; m < rb->start[f + 1]; m++)
+            m3_apply(R, rb->s + 3 * m, rb->world + 3 * m);
     }
 }
 
-/* Right-hand side of the rigid bodies' equations of motion (physics.md section 5). */
+static double extent(const hyb_bodies *rb, int f) { return rb->smax[f] + HYB_R; }
+
+/* Right-hand side of the rigid bodies' equations of motion (physics.md section 5) under
+ * their Coulomb interaction (section 4): exact pairwise sum inside
+ * multipole_distance_factor x the larger extent, multipoles (all nine orders) beyond. */
 static int rhs(double t, const double y[], double dy[], void *par) {
     (void)t;
     hyb_bodies *rb = par;
     const int nb = rb->nb;
-    for (int f = 0; f < nb; f++) {
-        double R[9], om[3];
-        const double *yb = y + NY * f;
-        double *d = dy + NY * f;
-        body_omega(rb, f, y, R, om);
-        for (int a = 0; a < 3; a++) {
-            d[a] = yb[3 + a] / rb->mass[f];
-            d[3 + a] = 0.0;
-            d[10 + a] = 0.0;
-        }
-        quat_rate(yb + 6, om, d + 6);
-    }
-    update_world(rb, y);
-    /* exact pairwise Coulomb between the bodies (section 4: inside 3 rho_max) */
+    unpack(rb, y);
+    update_world(rb);
+    double *F = rb->fj, *J = rb->fj + 3 * nb;
+    memset(F, 0, 6 * (size_t)nb * sizeof(double));
     for (int A = 0; A < nb; A++)
         for (int B = A + 1; B < nb; B++) {
-            double FA[3] = {0, 0, 0}, JA[3] = {0, 0, 0}, JB[3] = {0, 0, 0};
-            const double *XA = y + NY * A, *XB = y + NY * B;
-            for (int i = rb->start[A]; i < rb->start[A + 1]; i++) {
-                const double *ri = rb->world + 3 * i;
-                double Fi[3] = {0, 0, 0};
-                for (int j = rb->start[B]; j < rb->start[B + 1]; j++) {
-                    const double *rj = rb->world + 3 * j;
-                    double d[3] = {ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2]};
-                    double r2 = v3_dot(d, d), ir = 1.0 / sqrt(r2);
-                    double s = rb->qk[i] * rb->qk[j] * ir * ir * ir;
-                    double f[3] = {s * d[0], s * d[1], s * d[2]}, lj[3], tj[3];
-                    for (int a = 0; a < 3; a++) {
-                        Fi[a] += f[a];
-                        lj[a] = rj[a] - XB[a];
-                    }
-                    v3_cross(lj, f, tj); /* torque of -f on j about X_B is -(lj x f) */
-                    for (int a = 0; a < 3; a++) JB[a] -= tj[a];
-                }
-                double li[3] = {ri[0] - XA[0], ri[1] - XA[1], ri[2] - XA[2]}, ti[3];
-                v3_cross(li, Fi, ti);
-                for (int a = 0; a < 3; a++) {
-                    FA[a] += Fi[a];
-                    JA[a] += ti[a];
-                }
+            const hyb_rigid_body *a = rb->b + A, *b = rb->b + B;
+            double x[3] = {b->X[0] - a->X[0], b->X[1] - a->X[1], b->X[2] - a->X[2]};
+            double FB[3], JB[3], xF[3];
+            if (v3_norm(x) > rb->p->multipole_distance_factor * fmax(extent(rb, A), extent(rb, B))) {
+                hyb_multipole ma, mb;
+                hyb_rigid_body_moments(a, &ma);
+                hyb_rigid_body_moments(b, &mb);
+                hyb_multipole_interaction(&ma, &mb, x, FB, JB);
+            } else {
+                int ia = rb->start[A], ib = rb->start[B];
+                hyb_pairwise_interaction(rb->start[A + 1] - ia, rb->world + 3 * ia, rb->qk + ia,
+                                         rb->start[B + 1] - ib, rb->world + 3 * ib, rb->qk + ib,
+                                         x, FB, JB);
             }
-            for (int a = 0; a < 3; a++) {
-                dy[NY * A + 3 + a] += FA[a];
-                dy[NY * B + 3 + a] -= FA[a];
-                dy[NY * A + 10 + a] += JA[a];
-                dy[NY * B + 10 + a] += JB[a];
+            /* reaction on the source (section 4): F_A = -F_B, J_A = -J_B - x x F_B */
+            v3_cross(x, FB, xF);
+            for (int c = 0; c < 3; c++) {
+                F[3 * B + c] += FB[c];
+                J[3 * B + c] += JB[c];
+                F[3 * A + c] -= FB[c];
+                J[3 * A + c] -= JB[c] + xF[c];
             }
         }
+    for (int f = 0; f < nb; f++) hyb_rigid_body_derivative(rb->b + f, F + 3 * f, J + 3 * f, dy + NY * f);
     return GSL_SUCCESS;
 }
 
 /* Smallest centre-distance gap |r_ij| - d between particles of different bodies, and the
  * largest speed at which any such gap can close.  Far pairs use the CoM bound. */
-static void gaps(hyb_bodies *rb, const double *y, double switch_gap, double *gap, double *vclose) {
-    update_world(rb, y);
+static void gaps(hyb_bodies *rb, double switch_gap, double *gap, double *vclose) {
+    unpack(rb, rb->y);
+    update_world(rb);
     double g = INFINITY, vc = 0.0;
     for (int A = 0; A < rb->nb; A++) {
-        double RA[9], omA[3];
-        body_omega(rb, A, y, RA, omA);
+        double omA[3];
+        hyb_rigid_body_omega(rb->b + A, omA);
         for (int B = A + 1; B < rb->nb; B++) {
-            double RB[9], omB[3], dX[3], dV[3];
-            body_omega(rb, B, y, RB, omB);
-            for (int a = 0; a < 3; a++) {
-                dX[a] = y[NY * A + a] - y[NY * B + a];
-                dV[a] = y[NY * A + 3 + a] / rb->mass[A] - y[NY * B + 3 + a] / rb->mass[B];
+            const hyb_rigid_body *a = rb->b + A, *b = rb->b + B;
+            double omB[3], dX[3], dV[3];
+            hyb_rigid_body_omega(b, omB);
+            for (int c = 0; c < 3; c++) {
+                dX[c] = a->X[c] - b->X[c];
+                dV[c] = a->V[c] - b->V[c];
             }
             double v = v3_norm(dV) + v3_norm(omA) * rb->smax[A] + v3_norm(omB) * rb->smax[B];
             if (v > vc) vc = v;
@@ -232,8 +217,9 @@ static void gaps(hyb_bodies *rb, const double *y, double switch_gap, double *gap
             }
             for (int i = rb->start[A]; i < rb->start[A + 1]; i++)
                 for (int j = rb->start[B]; j < rb->start[B + 1]; j++) {
-                    const double *ri = rb->world + 3 * i, *rj = rb->world + 3 * j;
-                    double d[3] = {ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2]};
+                    const double *si = rb->world + 3 * i, *sj = rb->world + 3 * j;
+                    double d[3] = {dX[0] + si[0] - sj[0], dX[1] + si[1] - sj[1],
+                                   dX[2] + si[2] - sj[2]};
                     double gij = v3_norm(d) - 1.0;
                     if (gij < g) g = gij;
                 }
@@ -250,8 +236,7 @@ static double approach(const hyb_bodies *rb, const double *y) {
         for (int B = A + 1; B < rb->nb; B++) {
             double s = 0.0;
             for (int a = 0; a < 3; a++)
-                s += (y[NY * A + a] - y[NY * B + a]) *
-                     (y[NY * A + 3 + a] / rb->mass[A] - y[NY * B + 3 + a] / rb->mass[B]);
+                s += (y[NY * A + a] - y[NY * B + a]) * (y[NY * A + 3 + a] - y[NY * B + 3 + a]);
             if (-s > worst) worst = -s;
         }
     return worst; /* < 0: all receding */
@@ -264,12 +249,14 @@ int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, dou
                                                                     p->ode_eps_rel, 1.0, 0.0);
     gsl_odeiv2_evolve *evolve = gsl_odeiv2_evolve_alloc(dim);
     int reason = HYB_PHASE_NOMEM;
-    if (!step || !control || !evolve) goto done;
+    rb->p = p;
+    rb->fj = malloc(6 * (size_t)rb->nb * sizeof(double));
+    if (!step || !control || !evolve || !rb->fj) goto done;
     gsl_odeiv2_system sys = {rhs, NULL, dim, rb};
     double h = 1e-2;
     for (;;) {
         double gap, vclose;
-        gaps(rb, rb->y, p->switch_gap, &gap, &vclose);
+        gaps(rb, p->switch_gap, &gap, &vclose);
         /* hand over a little before the switch gap: the step limit below approaches it
          * geometrically and would never reach it */
         if (gap < 1.05 * p->switch_gap) {
@@ -303,6 +290,8 @@ done:
     if (evolve) gsl_odeiv2_evolve_free(evolve);
     if (control) gsl_odeiv2_control_free(control);
     if (step) gsl_odeiv2_step_free(step);
+    free(rb->fj);
+    rb->fj = NULL;
     return reason;
 }
 

@@ -82,10 +82,13 @@ typedef struct {
     int *members;         /* particle indices grouped by body */
     double *s;            /* body-frame offsets of the members (3 each) */
     double *qk;           /* member charges */
-    double *mass, *Iinv;  /* per body: M, inverse body-frame inertia (9) */
     double *smax;         /* per body: largest |s_k| */
-    double *world;        /* scratch: world positions of the members */
-    double *y;            /* ODE state: X, P, q, L per body */
+    double *world;        /* scratch: member offsets rotated into the lab frame */
+    double *gather;       /* scratch: 9 n doubles for freezing / unfreezing */
+    double *fj;           /* scratch: forces and torques on the bodies */
+    hyb_rigid_body *b;    /* per body: M, X, V, q, L, inertia, moments (rigid.c) */
+    double *y;            /* ODE state: X, V, q, L per body */
+    const hyb_params *p;
 } hyb_bodies;
 
 typedef struct {
@@ -97,7 +100,7 @@ typedef struct {
 enum { HYB_PHASE_GAP = 0, HYB_PHASE_END, HYB_PHASE_CAP, HYB_PHASE_NUMERIC, HYB_PHASE_NOMEM };
 
 int hyb_bodies_freeze(hyb_ws *w, hyb_bodies *rb);
-void hyb_bodies_unfreeze(hyb_ws *w, const hyb_bodies *rb);
+void hyb_bodies_unfreeze(hyb_ws *w, hyb_bodies *rb);
 void hyb_bodies_free(hyb_bodies *rb);
 int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, double *t);
 double hyb_fragments_min_gap(const hyb_ws *w);
