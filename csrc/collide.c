@@ -301,6 +301,8 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     place(&w, a, 0, s->rot_a, Xa, Va, 0);
     place(&w, b, a->n, s->rot_b, Xb, Vb, 1);
     if ((status = load_contacts(&w, a, b, s, out->message)) != HYB_OK) goto done;
+    if (s->mode == HYB_MODE_PAPER && p->freezing && !hyb_frozen_alloc(&w))
+        FAIL(HYB_ERR_NOMEM, "out of memory (freezing)");
 
     hyb_ws_energies(&w, p, out->energy_initial);
     hyb_ws_momenta(&w, out->momentum_initial, out->angmom_initial);
@@ -367,6 +369,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             FAIL(HYB_ERR_NUMERIC, "non-finite state of particle %zu at t = %g (step %ld)",
                  bad % (size_t)n, t, steps);
         int nf = hyb_fragments(&w);
+        if (w.fz.enabled && !hyb_frozen_update(&w, p, t)) FAIL(HYB_ERR_NOMEM, "out of memory");
         if (isnan(out->first_contact_time) && touching_between_bodies(&w))
             out->first_contact_time = t;
         if (isnan(out->recede_time)) {
@@ -399,6 +402,9 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     out->wall_dem += now() - wall0;
 
     /* outputs: final state, fragments, touching pairs with their springs */
+    if (w.fz.nb > 0 && !hyb_frozen_release_all(&w)) FAIL(HYB_ERR_NOMEM, "out of memory");
+    out->n_freeze += w.fz.n_freeze;
+    out->n_unfreeze += w.fz.n_unfreeze;
     out->steps = steps;
     out->simulated_time = t;
     out->max_overlap = w.max_overlap;

@@ -40,12 +40,14 @@ static int verlet_rebuild(hyb_ws *w) {
     const int n = w->n;
     const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
     const double cut = 1.0 + w->skin, cut2 = cut * cut;
+    const int *frozen = w->fz.nb > 0 ? w->fz.body : NULL;
     int m = 0;
     for (int i = 0; i < n - 1; i++) {
         const double xi = x[i], yi = y[i], zi = z[i];
         for (int j = i + 1; j < n; j++) {
             double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
             if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+            if (frozen && (frozen[i] >= 0 || frozen[j] >= 0)) continue; /* rigid: no contacts */
             if (m == w->vcap) {
                 int cap = w->vcap ? 2 * w->vcap : 8 * n + 16;
                 int *a = realloc(w->vi, (size_t)cap * sizeof(int));
@@ -152,4 +154,35 @@ void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt) {
         m++;
     }
     w->nc = m;
+}
+
+typedef struct {
+    int i, j;
+    double s[HYB_SPRING_LEN];
+} contact_rec;
+
+static int cmp_contact(const void *x, const void *y) {
+    const contact_rec *a = x, *b = y;
+    if (a->i != b->i) return a->i < b->i ? -1 : 1;
+    return (a->j > b->j) - (a->j < b->j);
+}
+
+int hyb_contacts_sort(hyb_ws *w) {
+    /* restore the (i, j) order of the candidate list after contacts were added (freeze.c) */
+    if (w->nc < 2) return 1;
+    contact_rec *rec = malloc((size_t)w->nc * sizeof *rec);
+    if (!rec) return 0;
+    for (int c = 0; c < w->nc; c++) {
+        rec[c].i = w->ci[c];
+        rec[c].j = w->cj[c];
+        memcpy(rec[c].s, w->sp + (size_t)c * HYB_SPRING_LEN, sizeof rec[c].s);
+    }
+    qsort(rec, (size_t)w->nc, sizeof *rec, cmp_contact);
+    for (int c = 0; c < w->nc; c++) {
+        w->ci[c] = rec[c].i;
+        w->cj[c] = rec[c].j;
+        memcpy(w->sp + (size_t)c * HYB_SPRING_LEN, rec[c].s, sizeof rec[c].s);
+    }
+    free(rec);
+    return 1;
 }

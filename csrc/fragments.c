@@ -28,6 +28,21 @@ int hyb_fragments(hyb_ws *w) {
         int a = find(w->parent, i), b = find(w->parent, j);
         if (a != b) w->parent[a > b ? a : b] = a < b ? a : b;
     }
+    /* a frozen body is one agglomerate (its contacts are kept aside, freeze.c) */
+    if (w->fz.nb > 0) {
+        int *first = w->fz.frag_first;
+        for (int f = 0; f < w->fz.nb; f++) first[f] = -1;
+        for (int k = 0; k < n; k++) {
+            int f = w->fz.body[k];
+            if (f < 0) continue;
+            if (first[f] < 0) {
+                first[f] = k;
+                continue;
+            }
+            int a = find(w->parent, first[f]), b = find(w->parent, k);
+            if (a != b) w->parent[a > b ? a : b] = a < b ? a : b;
+        }
+    }
     /* labels in order of each fragment's smallest particle index */
     int nf = 0;
     for (int k = 0; k < n; k++) {
@@ -100,7 +115,7 @@ double hyb_fragment_max_temperature(const hyb_ws *w, int f) {
     return tmax;
 }
 
-int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
+void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
     /* one pass for all fragments: angular momentum and inertia about each CoM, then each
      * particle's kinetic energy in its fragment's co-moving, co-rotating frame (section 6) */
     const int n = w->n, nf = w->nfrag;
@@ -124,7 +139,11 @@ int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
     }
     for (int f = 0; f < nf; f++) {
         double *L = acc + 15 * f, Iinv[9];
-        if (!m3_inverse(L + 3, Iinv)) return 0;
+        tmax[f] = 0.0;
+        if (!m3_inverse(L + 3, Iinv)) {
+            tmax[f] = INFINITY;
+            continue;
+        }
         m3_apply(Iinv, L, L + 12);
     }
     for (int k = 0; k < n; k++) {
@@ -137,7 +156,14 @@ int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
             double dw = u[(6 + a) * n + k] - Om[a];
             e += 0.5 * dv * dv + 0.5 * HYB_I_P * dw * dw;
         }
-        if (!(e < temperature)) return 0;
+        if (!(e <= tmax[w->label[k]])) tmax[w->label[k]] = e;
     }
+}
+
+int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
+    double *tmax = w->fscratch + 15 * (size_t)w->n; /* past the accumulators */
+    hyb_fragments_temperatures(w, tmax);
+    for (int f = 0; f < w->nfrag; f++)
+        if (!(tmax[f] < temperature)) return 0;
     return 1;
 }

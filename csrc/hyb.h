@@ -56,6 +56,10 @@ typedef struct {
     double freeze_gap_factor;        /* freeze again only above factor * switch_gap */
     double ode_eps_rel, ode_eps_abs; /* error control of the adaptive rigid-body integrator */
     double multipole_distance_factor;/* multipoles between rigid bodies beyond this x rho_max */
+    /* paper-mode freezing (physics.md section 6) */
+    int freezing;                    /* 1: freeze quiescent, distant agglomerates (paper) */
+    double freeze_distance_factor;   /* freeze beyond, unfreeze within, this x rho_max */
+    int min_freeze_size;             /* smallest agglomerate that may freeze */
 } hyb_params;
 
 typedef enum { HYB_MODE_PAPER = 0, HYB_MODE_FAST = 1 } hyb_mode;

@@ -17,7 +17,9 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     double *F = du + 3 * n, *T = du + 6 * n;
     memcpy(du, v, 3 * (size_t)n * sizeof(double)); /* dx/dt = v */
     memset(F, 0, 6 * (size_t)n * sizeof(double));
-    hyb_coulomb_forces(n, x, y, z, w->q, F, F + n, F + 2 * n, w->scratch);
+    /* with rigid bodies present only soft particles interact pairwise (freeze.c) */
+    const double *q = w->fz.nb > 0 ? w->fz.q_soft : w->q;
+    hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n, w->scratch);
     for (int c = 0; c < w->nc; c++) {
         int i = w->ci[c], j = w->cj[c];
         double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};
@@ -43,14 +45,28 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
 void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt) {
     const size_t nu = 9 * (size_t)w->n, ns = HYB_SPRING_LEN * (size_t)w->nc;
     double *u = w->u, *u0 = w->u0, *du = w->du, *sp = w->sp, *sp0 = w->sp0, *dsp = w->dsp;
+    hyb_frozen *fz = &w->fz;
+    const int nb = fz->nb;
+    const double h = 0.5 * dt;
     memcpy(u0, u, nu * sizeof(double));
     memcpy(sp0, sp, ns * sizeof(double));
+    if (nb) memcpy(fz->b0, fz->b, (size_t)nb * sizeof(hyb_rigid_body));
     hyb_eval(w, p, u0, sp0, du, dsp);
-    const double h = 0.5 * dt;
+    if (nb) {
+        hyb_frozen_forces(w, u0, fz->b0, du);
+        for (int f = 0; f < nb; f++)
+            hyb_rigid_body_advance(fz->b0 + f, fz->d + HYB_RIGID_BODY_DOF * f, h, fz->b + f);
+    }
     for (size_t k = 0; k < nu; k++) u[k] = u0[k] + h * du[k];
     for (size_t k = 0; k < ns; k++) sp[k] = sp0[k] + h * dsp[k];
     hyb_eval(w, p, u, sp, du, dsp);
+    if (nb) {
+        hyb_frozen_forces(w, u, fz->b, du);
+        for (int f = 0; f < nb; f++)
+            hyb_rigid_body_advance(fz->b0 + f, fz->d + HYB_RIGID_BODY_DOF * f, dt, fz->b + f);
+    }
     for (size_t k = 0; k < nu; k++) u[k] = u0[k] + dt * du[k];
+    if (nb) hyb_frozen_sync(w);
     if (!p->classic_sds)
         for (size_t k = 0; k < ns; k++) sp[k] = sp0[k] + dt * dsp[k];
     else
@@ -75,6 +91,7 @@ void hyb_ws_energies(const hyb_ws *w, const hyb_params *p, double e[HYB_N_ENERGY
         es += 0.5 * p->k_t * v3_dot(s, s) + 0.5 * p->k_r * v3_dot(s + 3, s + 3) +
               0.5 * p->k_s * s[6] * s[6];
     }
+    hyb_frozen_energies(w, p, &eh, &es); /* contacts inside frozen bodies */
     e[0] = et;
     e[1] = er;
     e[2] = eh;

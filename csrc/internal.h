@@ -16,6 +16,26 @@
  * Contacts: candidate pairs (i < j) of the current step, sorted by (i, j), each with a
  * spring state of HYB_SPRING_LEN doubles (physics.md section 3).
  */
+/* Paper-mode freezing (physics.md section 6): rigid agglomerates inside the resolved DEM. */
+typedef struct {
+    int enabled;
+    int nb, cap;               /* rigid bodies and capacity */
+    hyb_rigid_body *b, *b0;    /* state, state at the start of the step */
+    double *F, *J, *d;         /* per body: force, torque (3 each), derivative (13) */
+    int *body;                 /* per particle: its rigid body, or -1 (soft) */
+    double *offs;              /* per particle: body-frame offset (3) */
+    double *q_soft;            /* charges, zero for frozen particles (soft Coulomb loop) */
+    double *quiet_since;       /* per particle: time since its fragment is quiet, or -1 */
+    double *ftemp, *frho;      /* per fragment: largest particle temperature, extent */
+    double *latest;            /* per fragment: latest quiet_since of its members */
+    double *gather;            /* 10 n doubles of scratch for freezing */
+    int *frag_first;           /* per body: first member (fragment labelling) */
+    int n_freeze, n_unfreeze;  /* events so far */
+    int nst, stcap;            /* springs of the contacts inside frozen bodies */
+    int *sti, *stj, *stb;
+    double *sts;
+} hyb_frozen;
+
 typedef struct {
     int n;
     double *u, *u0, *du;
@@ -38,6 +58,7 @@ typedef struct {
     double *frag;          /* per fragment: M, X (3), V (3) */
     double *fscratch;      /* per fragment: 15 doubles of scratch */
     double max_overlap;
+    hyb_frozen fz;
 } hyb_ws;
 
 /* contact.c: the force laws of one touching pair (sections 2-3).  Returns the overlap xi;
@@ -74,6 +95,17 @@ int hyb_fragments(hyb_ws *w);
 int hyb_fragments_receding(const hyb_ws *w);
 double hyb_fragment_max_temperature(const hyb_ws *w, int f);
 int hyb_fragments_all_quiet(hyb_ws *w, double temperature);
+void hyb_fragments_temperatures(hyb_ws *w, double *tmax);
+
+/* freeze.c: paper-mode freezing (section 6) */
+int hyb_frozen_alloc(hyb_ws *w);
+void hyb_frozen_free(hyb_frozen *fz);
+void hyb_frozen_forces(hyb_ws *w, const double *u, const hyb_rigid_body *b, double *du);
+void hyb_frozen_sync(hyb_ws *w);
+int hyb_frozen_update(hyb_ws *w, const hyb_params *p, double t);
+int hyb_frozen_release_all(hyb_ws *w);
+void hyb_frozen_energies(const hyb_ws *w, const hyb_params *p, double *hertz, double *spring);
+int hyb_contacts_sort(hyb_ws *w);
 
 /* fast.c: rigid-body phases of the fast mode */
 typedef struct {

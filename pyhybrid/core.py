@@ -91,8 +91,8 @@ def params_struct(params: ContactParams) -> Any:
             p.tc_coeff = float(value)
         elif name == "steps_per_contact":
             p.steps_per_contact = float(value)
-        elif name == "classic_sds":
-            p.classic_sds = int(value)
+        elif name in ("classic_sds", "freezing", "min_freeze_size"):
+            setattr(p, name, int(value))
         else:
             setattr(p, name, float(value))
     return p

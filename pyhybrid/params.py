@@ -29,6 +29,8 @@ _LOWER = {
     "d_init_factor": 2.0,
     "end_factor": 1.0,
     "freeze_gap_factor": 1.0,
+    "freeze_distance_factor": 1.0,
+    "min_freeze_size": 1,
 }
 
 
@@ -63,6 +65,11 @@ class ContactParams:
     multipole_distance_factor : rigid bodies farther apart than this times the larger
         extent interact through multipoles, closer through the exact pairwise sum
         (physics.md section 4).
+    freezing : paper mode: freeze quiescent agglomerates far from all others into rigid
+        bodies (physics.md section 6, the paper's method); False: resolved DEM throughout.
+    freeze_distance_factor : freeze beyond, unfreeze within, this times the extent of the
+        larger agglomerate of a pair (Table 1: 3).
+    min_freeze_size : smallest agglomerate that may freeze [particles] (Table 1: 3).
     """
 
     k_n: float = 5e5
@@ -94,14 +101,19 @@ class ContactParams:
     ode_eps_rel: float = 1e-10
     ode_eps_abs: float = 1e-12
     multipole_distance_factor: float = 3.0
+    freezing: bool = True
+    freeze_distance_factor: float = 3.0
+    min_freeze_size: int = 3
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "classic_sds":
+            if f.name in ("classic_sds", "freezing"):
                 if not isinstance(value, bool):
-                    raise ValueError(f"ContactParams.classic_sds must be a bool, got {value!r}")
+                    raise ValueError(f"ContactParams.{f.name} must be a bool, got {value!r}")
                 continue
+            if f.name == "min_freeze_size" and not isinstance(value, int):
+                raise ValueError(f"ContactParams.min_freeze_size must be an integer, got {value!r}")
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"ContactParams.{f.name} must be a number, got {value!r}")
             if not math.isfinite(value):

@@ -8,12 +8,20 @@ import pytest
 import pyhybrid as ph
 from pyhybrid.aggregation import ballistic_agglomerate
 
-FAR = ph.ContactParams(d_init_factor=40.0)  # a distant passer-by that never touches
+# a distant passer-by that never touches; resolved DEM throughout (freezing would rotate the
+# springs with the whole body, tested in test_freezing.py)
+FAR = ph.ContactParams(d_init_factor=40.0, freezing=False)
 
 
 def _merged_tetramer() -> ph.Agglomerate:
     """A four-particle agglomerate out of a dimer-dimer collision: loaded springs, spinning."""
-    res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(1))
+    res = ph.collide(
+        ph.dimer(1.0),
+        ph.dimer(1.0),
+        1.111,
+        rng=np.random.default_rng(1),
+        params=ph.ContactParams(freezing=False),
+    )
     (agg,) = res.fragments
     assert np.abs(agg.springs).max() > 1e-5
     return agg

@@ -1,0 +1,105 @@
+"""Equivalence study of the collision modes (not a test; architecture.md "Collision phases").
+
+Grows a library of quiescent agglomerates from dimers by DEM collisions, draws collisions
+from it like a growing population draws them (random pairs, the Ormel & Cuzzi relative
+speed, random impact parameter and orientations), runs each collision in paper and fast
+mode with the same random numbers, and prints two-sample p-values of the fragment number,
+the largest fragment mass and the energy dissipated, the per-collision agreement rate and
+the wall-time ratio paper/fast per size class, all measured in this one run.
+
+    python bench/equivalence.py --collisions 300 --max-size 100 --json equivalence.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+import warnings
+
+import numpy as np
+
+import pyhybrid as ph
+from pyhybrid.validation import compare, grow_library
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--collisions", type=int, default=300)
+    ap.add_argument("--max-size", type=int, default=100, help="largest library agglomerate")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--q", type=float, default=1.0, help="charge factor")
+    ap.add_argument("--json", help="write the results here")
+    args = ap.parse_args(argv)
+
+    warnings.filterwarnings("ignore", message="ks_2samp: Exact calculation unsuccessful")
+    rng = np.random.default_rng(args.seed)
+    t0 = time.perf_counter()
+    library = grow_library(rng, args.max_size, args.q)
+    sizes = np.array([x.size for x in library])
+    print(
+        f"library: {len(library)} agglomerates, sizes 1..{sizes.max()} "
+        f"(median {np.median(sizes):.0f}), built in {time.perf_counter() - t0:.0f} s",
+        flush=True,
+    )
+    p = ph.ContactParams()
+    modes = {
+        "paper": ("paper", p),
+        "fast": ("fast", p),
+        "fast_exact": ("fast", ph.ContactParams(multipole_distance_factor=1e6)),
+    }
+
+    def progress(k: int) -> None:
+        if k % 10 == 0:
+            print(
+                f"  {k}/{args.collisions} collisions, {time.perf_counter() - t0:.0f} s", flush=True
+            )
+
+    cmp = compare(library, args.collisions, rng, modes, progress)
+    edges = [2, 11, 31, 101]
+    report = {
+        "machine": {
+            "platform": platform.platform(),
+            "python": sys.version.split()[0],
+            "numpy": np.__version__,
+            "core_build_hash": ph.core_build_hash(),
+        },
+        "args": vars(args),
+        "library_sizes": sizes.tolist(),
+        "pair_sizes": cmp.sizes,
+    }
+    print(
+        f"\n{'comparison':24s} {'agree':>6s} {'nfrag KS p':>10s} {'largest KS p':>12s} "
+        f"{'E_diss KS p':>11s} {'E_diss Wilcoxon p':>17s} {'mean rel diff':>13s}"
+    )
+    for b in ("fast", "fast_exact"):
+        t = cmp.tests("paper", b)
+        report[f"paper_vs_{b}"] = t
+        print(
+            f"{'paper vs ' + b:24s} {t['agreement']:6.3f} {t['n_fragments_ks_p']:10.3f} "
+            f"{t['largest_ks_p']:12.3f} {t['energy_dissipated_ks_p']:11.3f} "
+            f"{t['energy_dissipated_wilcoxon_p']:17.3g} {t['energy_dissipated_rel_diff']:13.2e}"
+        )
+    print(f"\n{'N total':>12s} {'coll':>5s} {'paper s':>9s} {'fast s':>9s} {'paper/fast':>10s}")
+    rows = cmp.wall_ratios("paper", "fast", edges)
+    report["wall_ratio_paper_over_fast"] = rows
+    for r in rows:
+        print(
+            f"{r['N_from']:5d}-{r['N_to']:<6g} {r['collisions']:5d} {r['wall_a_s']:9.2f} "
+            f"{r['wall_b_s']:9.2f} {r['ratio']:10.2f}"
+        )
+    total = sum(cmp.wall["paper"]) / sum(cmp.wall["fast"])
+    report["wall_ratio_total"] = total
+    print(f"all: paper/fast wall-time ratio {total:.2f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(report, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
