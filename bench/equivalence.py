@@ -2,10 +2,11 @@
 
 Grows a library of quiescent agglomerates from dimers by DEM collisions, draws collisions
 from it like a growing population draws them (random pairs, the Ormel & Cuzzi relative
-speed, random impact parameter and orientations), runs each collision in paper and fast
-mode with the same random numbers, and prints two-sample p-values of the fragment number,
-the largest fragment mass and the energy dissipated, the per-collision agreement rate and
-the wall-time ratio paper/fast per size class, all measured in this one run.
+speed, random impact parameter and orientations), runs each collision in paper mode (with
+and without freezing) and fast mode with the same random numbers, and prints two-sample
+p-values of the fragment number, the largest fragment mass and the energy dissipated, the
+per-collision agreement rate and the wall-time ratios per size class, all measured in this
+one run.
 
     python bench/equivalence.py --collisions 300 --max-size 100 --json equivalence.json
 """
@@ -48,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     p = ph.ContactParams()
     modes = {
-        "paper": ("paper", p),
+        "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
+        "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         "fast": ("fast", p),
         "fast_exact": ("fast", ph.ContactParams(multipole_distance_factor=1e6)),
     }
@@ -76,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         f"\n{'comparison':24s} {'agree':>6s} {'nfrag KS p':>10s} {'largest KS p':>12s} "
         f"{'E_diss KS p':>11s} {'E_diss Wilcoxon p':>17s} {'mean rel diff':>13s}"
     )
-    for b in ("fast", "fast_exact"):
+    for b in ("no_freezing", "fast", "fast_exact"):
         t = cmp.tests("paper", b)
         report[f"paper_vs_{b}"] = t
         print(
@@ -84,17 +86,18 @@ def main(argv: list[str] | None = None) -> int:
             f"{t['largest_ks_p']:12.3f} {t['energy_dissipated_ks_p']:11.3f} "
             f"{t['energy_dissipated_wilcoxon_p']:17.3g} {t['energy_dissipated_rel_diff']:13.2e}"
         )
-    print(f"\n{'N total':>12s} {'coll':>5s} {'paper s':>9s} {'fast s':>9s} {'paper/fast':>10s}")
-    rows = cmp.wall_ratios("paper", "fast", edges)
-    report["wall_ratio_paper_over_fast"] = rows
-    for r in rows:
-        print(
-            f"{r['N_from']:5d}-{r['N_to']:<6g} {r['collisions']:5d} {r['wall_a_s']:9.2f} "
-            f"{r['wall_b_s']:9.2f} {r['ratio']:10.2f}"
-        )
-    total = sum(cmp.wall["paper"]) / sum(cmp.wall["fast"])
-    report["wall_ratio_total"] = total
-    print(f"all: paper/fast wall-time ratio {total:.2f}")
+    for a, b in (("paper", "fast"), ("no_freezing", "paper"), ("no_freezing", "fast")):
+        print(f"\n{'N total':>12s} {'coll':>5s} {a + ' s':>14s} {b + ' s':>9s} {'ratio':>8s}")
+        rows = cmp.wall_ratios(a, b, edges)
+        report[f"wall_ratio_{a}_over_{b}"] = rows
+        for r in rows:
+            print(
+                f"{r['N_from']:5d}-{r['N_to']:<6g} {r['collisions']:5d} {r['wall_a_s']:14.2f} "
+                f"{r['wall_b_s']:9.2f} {r['ratio']:8.2f}"
+            )
+        total = sum(cmp.wall[a]) / sum(cmp.wall[b])
+        report[f"wall_ratio_{a}_over_{b}_total"] = total
+        print(f"all: {a}/{b} wall-time ratio {total:.2f}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=1)
