@@ -113,17 +113,6 @@ static double total_charge(const hyb_body *b) {
     return q;
 }
 
-typedef struct {
-    int i, j;
-    double s[HYB_SPRING_LEN];
-} pair_rec;
-
-static int cmp_pair(const void *x, const void *y) {
-    const pair_rec *a = x, *b = y;
-    if (a->i != b->i) return a->i < b->i ? -1 : 1;
-    return (a->j > b->j) - (a->j < b->j);
-}
-
 /* Place body b (offset `off` in the workspace) rotated by R at CoM X moving with V. */
 static void place(hyb_ws *w, const hyb_body *b, int off, const double R[9], const double X[3],
                   const double V[3], int origin) {
@@ -149,8 +138,7 @@ static hyb_status load_contacts(hyb_ws *w, const hyb_body *a, const hyb_body *b,
                                 const hyb_setup *s, char *msg) {
     int m = a->n_contacts + b->n_contacts;
     if (m == 0) return HYB_OK;
-    pair_rec *rec = malloc((size_t)m * sizeof *rec);
-    if (!rec) {
+    if (!hyb_ws_reserve(w, m)) {
         snprintf(msg, HYB_MSG_LEN, "out of memory");
         return HYB_ERR_NOMEM;
     }
@@ -162,38 +150,30 @@ static hyb_status load_contacts(hyb_ws *w, const hyb_body *a, const hyb_body *b,
         for (int q = 0; q < bodies[k]->n_contacts; q++, c++) {
             int i = bodies[k]->pairs[2 * q] + off, j = bodies[k]->pairs[2 * q + 1] + off;
             const double *src = bodies[k]->springs + (size_t)q * HYB_SPRING_LEN;
+            double *dst = w->sp + (size_t)c * HYB_SPRING_LEN;
             double sgn = 1.0;
             if (i > j) {
                 int t = i; i = j; j = t;
                 sgn = -1.0;
             }
-            rec[c].i = i;
-            rec[c].j = j;
-            m3_apply(rots[k], src, rec[c].s);
-            m3_apply(rots[k], src + 3, rec[c].s + 3);
-            rec[c].s[6] = src[6];
-            for (int d = 0; d < 3; d++) rec[c].s[d] *= sgn;
+            w->ci[c] = i;
+            w->cj[c] = j;
+            m3_apply(rots[k], src, dst);
+            m3_apply(rots[k], src + 3, dst + 3);
+            dst[6] = src[6];
+            for (int d = 0; d < 3; d++) dst[d] *= sgn;
         }
     }
-    qsort(rec, (size_t)m, sizeof *rec, cmp_pair);
-    for (int q = 1; q < m; q++)
-        if (rec[q].i == rec[q - 1].i && rec[q].j == rec[q - 1].j) {
-            snprintf(msg, HYB_MSG_LEN, "contact (%d, %d) is listed twice", rec[q].i, rec[q].j);
-            free(rec);
-            return HYB_ERR_INPUT;
-        }
-    if (!hyb_ws_reserve(w, m)) {
-        free(rec);
+    w->nc = m;
+    if (!hyb_contacts_sort(w)) {
         snprintf(msg, HYB_MSG_LEN, "out of memory");
         return HYB_ERR_NOMEM;
     }
-    for (int q = 0; q < m; q++) {
-        w->ci[q] = rec[q].i;
-        w->cj[q] = rec[q].j;
-        memcpy(w->sp + (size_t)q * HYB_SPRING_LEN, rec[q].s, sizeof rec[q].s);
-    }
-    w->nc = m;
-    free(rec);
+    for (int q = 1; q < m; q++)
+        if (w->ci[q] == w->ci[q - 1] && w->cj[q] == w->cj[q - 1]) {
+            snprintf(msg, HYB_MSG_LEN, "contact (%d, %d) is listed twice", w->ci[q], w->cj[q]);
+            return HYB_ERR_INPUT;
+        }
     return HYB_OK;
 }
 
@@ -375,7 +355,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (isnan(out->recede_time)) {
             if (nf > 1) {
                 if (hyb_fragments_receding(&w)) out->recede_time = t;
-            } else if (hyb_fragment_max_temperature(&w, 0) < p->temperature) {
+            } else if (hyb_fragments_all_quiet(&w, p->temperature)) {
                 if (t_quiet < 0) t_quiet = t;
                 if (t - t_quiet >= p->temperature_window) out->recede_time = t;
             } else {

@@ -77,44 +77,6 @@ int hyb_fragments_receding(const hyb_ws *w) {
     return 1;
 }
 
-double hyb_fragment_max_temperature(const hyb_ws *w, int f) {
-    const int n = w->n;
-    const double *u = w->u, *fr = w->frag + 7 * f;
-    /* angular momentum and inertia tensor about the fragment's CoM (section 1) */
-    double L[3] = {0, 0, 0}, I[9] = {0};
-    for (int k = 0; k < n; k++) {
-        if (w->label[k] != f) continue;
-        double s[3], dv[3], sxv[3];
-        for (int a = 0; a < 3; a++) {
-            s[a] = u[a * n + k] - fr[1 + a];
-            dv[a] = u[(3 + a) * n + k] - fr[4 + a];
-        }
-        v3_cross(s, dv, sxv);
-        double s2 = v3_dot(s, s);
-        for (int a = 0; a < 3; a++) {
-            L[a] += sxv[a] + HYB_I_P * u[(6 + a) * n + k];
-            for (int b = 0; b < 3; b++) I[3 * a + b] += (a == b ? s2 + HYB_I_P : 0.0) - s[a] * s[b];
-        }
-    }
-    double Iinv[9], Om[3];
-    if (!m3_inverse(I, Iinv)) return INFINITY;
-    m3_apply(Iinv, L, Om);
-    double tmax = 0.0;
-    for (int k = 0; k < n; k++) {
-        if (w->label[k] != f) continue;
-        double s[3], oxs[3], e = 0.0;
-        for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
-        v3_cross(Om, s, oxs);
-        for (int a = 0; a < 3; a++) {
-            double dv = u[(3 + a) * n + k] - fr[4 + a] - oxs[a];
-            double dw = u[(6 + a) * n + k] - Om[a];
-            e += 0.5 * dv * dv + 0.5 * HYB_I_P * dw * dw;
-        }
-        if (e > tmax) tmax = e;
-    }
-    return tmax;
-}
-
 void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
     /* one pass for all fragments: angular momentum and inertia about each CoM, then each
      * particle's kinetic energy in its fragment's co-moving, co-rotating frame (section 6) */

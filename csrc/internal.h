@@ -93,7 +93,6 @@ void hyb_ws_momenta(const hyb_ws *w, double P[3], double L[3]);
 /* fragments.c (section 7) */
 int hyb_fragments(hyb_ws *w);
 int hyb_fragments_receding(const hyb_ws *w);
-double hyb_fragment_max_temperature(const hyb_ws *w, int f);
 int hyb_fragments_all_quiet(hyb_ws *w, double temperature);
 void hyb_fragments_temperatures(hyb_ws *w, double *tmax);
 

@@ -46,3 +46,14 @@ def pade_restitution(g: float, k_n: float = 5e5, gamma_n: float = 2e3) -> float:
         + 0.235585 * x**6
     )
     return float(num / den)
+
+
+def asymptote(r: np.ndarray, u: np.ndarray, k: float, outgoing: bool) -> np.ndarray:
+    """Direction of the incoming / outgoing asymptote of the hyperbolic orbit through the
+    relative state (r, u) with k = Q1 Q2 / m_red (physics.md section 10)."""
+    h = np.cross(r, u)
+    A = np.cross(u, h) + k * r / np.linalg.norm(r)
+    e = np.linalg.norm(A) / abs(k)
+    side = np.sqrt(1 - 1 / e**2) * np.cross(h, A) / (np.linalg.norm(h) * np.linalg.norm(A))
+    lead = A / (np.linalg.norm(A) * e)
+    return lead + side if outgoing else -lead + side

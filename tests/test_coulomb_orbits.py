@@ -5,19 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import asymptote
 
 import pyhybrid as ph
-
-
-def _asymptote(r: np.ndarray, u: np.ndarray, k: float, outgoing: bool) -> np.ndarray:
-    """Direction of the incoming / outgoing asymptote of the hyperbolic orbit through the
-    relative state (r, u) with k = Q1 Q2 / m_red (physics.md section 10)."""
-    h = np.cross(r, u)
-    A = np.cross(u, h) + k * r / np.linalg.norm(r)
-    e = np.linalg.norm(A) / abs(k)
-    side = np.sqrt(1 - 1 / e**2) * np.cross(h, A) / (np.linalg.norm(h) * np.linalg.norm(A))
-    lead = A / (np.linalg.norm(A) * e)
-    return lead + side if outgoing else -lead + side
 
 
 @pytest.mark.parametrize(
@@ -38,8 +28,8 @@ def test_rutherford_scattering_of_like_charged_monomers(q, v, b, theta_deg, r_mi
     r0 = np.array([d0, 0.0, 0.0])
     # the initial state lies on the orbit with asymptotic speed v and impact parameter b
     assert np.linalg.norm(np.cross(r0, u_in)) == pytest.approx(b * v, rel=1e-12)
-    in_dir = _asymptote(r0, u_in, k, outgoing=False)
-    out_dir = _asymptote(r1, u1, k, outgoing=True)
+    in_dir = asymptote(r0, u_in, k, outgoing=False)
+    out_dir = asymptote(r1, u1, k, outgoing=True)
     theta = np.arccos(np.clip(in_dir @ out_dir, -1, 1))
     assert abs(theta - np.radians(theta_deg)) < 1e-3
     assert res.stats["max_overlap"] == 0.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_coulomb_orbits import _asymptote
+from conftest import asymptote
 
 import pyhybrid as ph
 
@@ -19,8 +19,8 @@ def test_rutherford_orbit_integrated_entirely_in_a_rigid_phase() -> None:
     d0 = s["d_init"]
     u_in = np.array([-np.sqrt(s["v_init"] ** 2 - (b * v / d0) ** 2), b * v / d0, 0.0])
     k = q * q / 0.5
-    in_dir = _asymptote(np.array([d0, 0.0, 0.0]), u_in, k, outgoing=False)
-    out_dir = _asymptote(b_.position - a_.position, b_.velocity - a_.velocity, k, outgoing=True)
+    in_dir = asymptote(np.array([d0, 0.0, 0.0]), u_in, k, outgoing=False)
+    out_dir = asymptote(b_.position - a_.position, b_.velocity - a_.velocity, k, outgoing=True)
     theta = np.arccos(np.clip(in_dir @ out_dir, -1, 1))
     assert abs(theta - np.radians(theta_deg)) < 1e-6  # adaptive, error-controlled
     e0, e1 = s["energy_initial"], s["energy_final"]

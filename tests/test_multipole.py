@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import asymptote
 
 import pyhybrid as ph
 from pyhybrid import multipole as mp
@@ -315,15 +316,6 @@ def _monomer_body(X, V, q: float) -> mp.RigidBody:
     return body
 
 
-def _asymptote(r, u, k, outgoing):
-    h = np.cross(r, u)
-    A = np.cross(u, h) + k * r / np.linalg.norm(r)
-    e = np.linalg.norm(A) / abs(k)
-    side = np.sqrt(1 - 1 / e**2) * np.cross(h, A) / (np.linalg.norm(h) * np.linalg.norm(A))
-    lead = A / (np.linalg.norm(A) * e)
-    return lead + side if outgoing else -lead + side
-
-
 def test_rigid_charged_monomers_follow_the_rutherford_orbit() -> None:
     # physics.md section 10: q = 1, v = 2, b = 1 gives theta = 53.1301 deg
     q, v, b, r0 = 1.0, 2.0, 1.0, 40.0
@@ -336,7 +328,7 @@ def test_rigid_charged_monomers_follow_the_rutherford_orbit() -> None:
     r1 = out[1].position - out[0].position
     u1 = out[1].velocity - out[0].velocity
     assert np.linalg.norm(r1) > r0  # flew out again
-    theta = np.degrees(np.arccos(_asymptote(r, u, k, False) @ _asymptote(r1, u1, k, True)))
+    theta = np.degrees(np.arccos(asymptote(r, u, k, False) @ asymptote(r1, u1, k, True)))
     assert theta == pytest.approx(53.1301, abs=1e-3)
     assert theta == pytest.approx(np.degrees(2 * np.arctan(k / (v**2 * b))), abs=1e-5)
     E = lambda rr, uu: 0.25 * uu @ uu + q * q / np.linalg.norm(rr)  # noqa: E731
