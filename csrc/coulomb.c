@@ -8,39 +8,56 @@
 
 #include "internal.h"
 
-/* The inner loop stores each pair's force in a scratch row instead of reducing in SIMD
- * lanes, and the row is summed in index order: the result does not depend on the vector
- * width, so every instruction-set clone below gives bitwise the same forces. */
+/* Each row i sums its forces in HYB_LANES explicit partial sums (lane l takes j = i + 1 + l,
+ * i + 1 + l + HYB_LANES, ...), combined in lane order: the arithmetic is fixed by the source,
+ * not by the vector width, so every instruction-set clone below gives bitwise the same
+ * forces while the lane loop vectorises. */
+#define HYB_LANES 8
+
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict y,
                         const double *restrict z, const double *restrict q,
-                        double *restrict fx, double *restrict fy, double *restrict fz,
-                        double *restrict scratch) {
-    double *restrict sx = scratch, *restrict sy = scratch + n, *restrict sz = scratch + 2 * n;
+                        double *restrict fx, double *restrict fy, double *restrict fz) {
     for (int i = 0; i < n - 1; i++) {
         const double xi = x[i], yi = y[i], zi = z[i], qi = q[i];
+        double ax[HYB_LANES] = {0}, ay[HYB_LANES] = {0}, az[HYB_LANES] = {0};
+        int j = i + 1;
+        for (; j + HYB_LANES <= n; j += HYB_LANES) {
 #pragma omp simd
-        for (int j = i + 1; j < n; j++) {
+            for (int l = 0; l < HYB_LANES; l++) {
+                double dx = xi - x[j + l], dy = yi - y[j + l], dz = zi - z[j + l];
+                double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
+                double s = qi * q[j + l] * ir * ir * ir;
+                double sx = s * dx, sy = s * dy, sz = s * dz;
+                ax[l] += sx;
+                ay[l] += sy;
+                az[l] += sz;
+                fx[j + l] -= sx;
+                fy[j + l] -= sy;
+                fz[j + l] -= sz;
+            }
+        }
+        for (int l = 0; j < n; j++, l++) { /* the remainder, lane by lane */
             double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-            double r2 = dx * dx + dy * dy + dz * dz;
-            double ir = 1.0 / sqrt(r2);
+            double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
             double s = qi * q[j] * ir * ir * ir;
-            sx[j] = s * dx;
-            sy[j] = s * dy;
-            sz[j] = s * dz;
-            fx[j] -= sx[j];
-            fy[j] -= sy[j];
-            fz[j] -= sz[j];
+            double sx = s * dx, sy = s * dy, sz = s * dz;
+            ax[l] += sx;
+            ay[l] += sy;
+            az[l] += sz;
+            fx[j] -= sx;
+            fy[j] -= sy;
+            fz[j] -= sz;
         }
-        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-        for (int j = i + 1; j < n; j++) {
-            fxi += sx[j];
-            fyi += sy[j];
-            fzi += sz[j];
+        double sx = 0.0, sy = 0.0, sz = 0.0;
+        for (int l = 0; l < HYB_LANES; l++) {
+            sx += ax[l];
+            sy += ay[l];
+            sz += az[l];
         }
-        fx[i] += fxi;
-        fy[i] += fyi;
-        fz[i] += fzi;
+        fx[i] += sx;
+        fy[i] += sy;
+        fz[i] += sz;
     }
 }
 

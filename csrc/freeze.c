@@ -21,7 +21,7 @@
 void hyb_frozen_free(hyb_frozen *fz) {
     void *ptrs[] = {fz->b,    fz->b0,  fz->F,   fz->J,     fz->d,   fz->body,  fz->offs,
                     fz->q_soft, fz->quiet_since, fz->ftemp, fz->frho, fz->latest,
-                    fz->gather, fz->frag_first, fz->sti, fz->stj, fz->stb, fz->sts};
+                    fz->gather, fz->frag_first, fz->rep, fz->sti, fz->stj, fz->stb, fz->sts};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++) free(ptrs[k]);
     memset(fz, 0, sizeof *fz);
 }
@@ -44,6 +44,7 @@ int hyb_frozen_alloc(hyb_ws *w) {
     fz->latest = calloc(n, sizeof(double));
     fz->gather = calloc(10 * n, sizeof(double));
     fz->frag_first = calloc(cap, sizeof(int));
+    fz->rep = calloc(n + 1, sizeof(int));
     fz->stcap = (int)(6 * n + 16);
     fz->sti = malloc((size_t)fz->stcap * sizeof(int));
     fz->stj = malloc((size_t)fz->stcap * sizeof(int));
@@ -51,7 +52,7 @@ int hyb_frozen_alloc(hyb_ws *w) {
     fz->sts = malloc((size_t)fz->stcap * HYB_SPRING_LEN * sizeof(double));
     if (!fz->b || !fz->b0 || !fz->F || !fz->J || !fz->d || !fz->body || !fz->offs ||
         !fz->q_soft || !fz->quiet_since || !fz->ftemp || !fz->frho || !fz->latest ||
-        !fz->gather || !fz->frag_first || !fz->sti || !fz->stj || !fz->stb || !fz->sts)
+        !fz->gather || !fz->frag_first || !fz->rep || !fz->sti || !fz->stj || !fz->stb || !fz->sts)
         return 0;
     for (size_t k = 0; k < n; k++) {
         fz->body[k] = -1;
@@ -238,9 +239,17 @@ int hyb_frozen_update(hyb_ws *w, const hyb_params *p, double t) {
         if (qs > fz->latest[g]) fz->latest[g] = qs;
     }
     int changed = 0;
-    /* fragment g is isolated if every other one is beyond the freezing distance */
+    /* labels are numbered in order of first occurrence: the first member of each fragment */
+    int *rep = fz->rep;
+    for (int k = 0, g = 0; k < n && g < nf; k++)
+        if (w->label[k] == g) rep[g++] = k;
     for (int g = 0; g < nf; g++) {
         const double *a = w->frag + 7 * g;
+        int frozen = fz->body[rep[g]] >= 0;
+        int may_freeze = !frozen && a[0] >= p->min_freeze_size && isfinite(fz->latest[g]) &&
+                         t - fz->latest[g] >= p->temperature_window;
+        if (!frozen && !may_freeze) continue;
+        /* fragment g is isolated if every other one is beyond the freezing distance */
         int isolated = 1;
         for (int h = 0; h < nf && isolated; h++) {
             if (h == g) continue;
@@ -249,16 +258,11 @@ int hyb_frozen_update(hyb_ws *w, const hyb_params *p, double t) {
             double lim = p->freeze_distance_factor * fmax(fz->frho[g], fz->frho[h]);
             if (v3_norm(d) <= lim) isolated = 0;
         }
-        int rep = -1;
-        for (int k = 0; k < n && rep < 0; k++)
-            if (w->label[k] == g) rep = k;
-        int frozen = fz->body[rep] >= 0;
         if (frozen && !isolated) {
-            if (!unfreeze_body(w, fz->body[rep])) return 0;
+            if (!unfreeze_body(w, fz->body[rep[g]])) return 0;
             fz->n_unfreeze++;
             changed = 1;
-        } else if (!frozen && isolated && a[0] >= p->min_freeze_size &&
-                   isfinite(fz->latest[g]) && t - fz->latest[g] >= p->temperature_window) {
+        } else if (may_freeze && isolated) {
             if (!freeze_fragment(w, g)) return 0;
             fz->n_freeze++;
             changed = 1;

@@ -19,7 +19,7 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     memset(F, 0, 6 * (size_t)n * sizeof(double));
     /* with rigid bodies present only soft particles interact pairwise (freeze.c) */
     const double *q = w->fz.nb > 0 ? w->fz.q_soft : w->q;
-    hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n, w->scratch);
+    hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
     for (int c = 0; c < w->nc; c++) {
         int i = w->ci[c], j = w->cj[c];
         double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};

@@ -30,6 +30,7 @@ typedef struct {
     double *latest;            /* per fragment: latest quiet_since of its members */
     double *gather;            /* 10 n doubles of scratch for freezing */
     int *frag_first;           /* per body: first member (fragment labelling) */
+    int *rep;                  /* per fragment: first member */
     int n_freeze, n_unfreeze;  /* events so far */
     int nst, stcap;            /* springs of the contacts inside frozen bodies */
     int *sti, *stj, *stb;
@@ -39,7 +40,6 @@ typedef struct {
 typedef struct {
     int n;
     double *u, *u0, *du;
-    double *scratch;       /* 3n doubles for the Coulomb pair loop */
     double *q;
     int *origin;           /* 0 for particles of body a, 1 for body b */
     int nc, cap;           /* candidate pairs and capacity */
@@ -70,8 +70,7 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
 
 /* coulomb.c (section 4, first bullet) */
 void hyb_coulomb_forces(int n, const double *x, const double *y, const double *z,
-                        const double *q, double *fx, double *fy, double *fz,
-                        double *scratch /* 3n */);
+                        const double *q, double *fx, double *fy, double *fz);
 double hyb_coulomb_energy(int n, const double *x, const double *y, const double *z,
                           const double *q);
 
