@@ -23,18 +23,23 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
         double ax[HYB_LANES] = {0}, ay[HYB_LANES] = {0}, az[HYB_LANES] = {0};
         int j = i + 1;
         for (; j + HYB_LANES <= n; j += HYB_LANES) {
+            /* block pointers: no int index arithmetic in the lane loop, so that it
+             * vectorises under -fwrapv too (Python's default compile flags) */
+            const double *restrict xj = x + j, *restrict yj = y + j, *restrict zj = z + j;
+            const double *restrict qj = q + j;
+            double *restrict gx = fx + j, *restrict gy = fy + j, *restrict gz = fz + j;
 #pragma omp simd
             for (int l = 0; l < HYB_LANES; l++) {
-                double dx = xi - x[j + l], dy = yi - y[j + l], dz = zi - z[j + l];
+                double dx = xi - xj[l], dy = yi - yj[l], dz = zi - zj[l];
                 double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
-                double s = qi * q[j + l] * ir * ir * ir;
+                double s = qi * qj[l] * ir * ir * ir;
                 double sx = s * dx, sy = s * dy, sz = s * dz;
                 ax[l] += sx;
                 ay[l] += sy;
                 az[l] += sz;
-                fx[j + l] -= sx;
-                fy[j + l] -= sy;
-                fz[j + l] -= sz;
+                gx[l] -= sx;
+                gy[l] -= sy;
+                gz[l] -= sz;
             }
         }
         for (int l = 0; j < n; j++, l++) { /* the remainder, lane by lane */
