@@ -11,7 +11,7 @@ test: core
 	$(PY) -m pytest -q
 
 reproduce: core
-	$(PY) -m pyhybrid demo
+	$(VENV)/bin/snakemake --cores 2
 
 # Fail early, with the Debian package names, if the system libraries are missing.
 check-system:
@@ -33,7 +33,7 @@ pyhybrid/.core-stamp: $(CORE_SRC) $(STAMP)
 core: pyhybrid/.core-stamp
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check pyhybrid tests bench
+	$(VENV)/bin/ruff check pyhybrid tests bench analysis
 
 bench: core
 	$(PY) bench/collision_cost.py --json bench/collision_cost.json

@@ -1,14 +1,31 @@
-# Tiny configuration for CI and quick checks: a few tens of dimers over a few simulated
-# years with the DEM backend (well under a minute per population).  Only the `kmc` section
-# is read by `python -m pyhybrid evolve`; see README (Configuration) for every key.
+# Tiny configuration for CI and quick checks of the whole workflow: 3 charges x 2
+# populations of 20 dimers over 2 simulated years with the DEM core (a few seconds per
+# population; the whole workflow well under a minute on 2 cores).  The numbers mean
+# nothing physically.  With --configfile this file is merged over config/config.yaml, so it
+# sets every key that config.yaml sets.  Every key: config/schema/config.schema.yaml.
+results: results
 kmc:
   seed: 1
   charges: [0.9, 1.0, 1.1]
   populations: 2
-  n_dimers: 40             # N_A,init
-  t_end_yr: 3.0            # [yr], 1 yr = 1.33e10 tau
-  output_times_yr: 6       # six equally spaced times up to t_end_yr
+  n_dimers: 20             # N_A,init
+  t_end_yr: 2.0            # [yr], 1 yr = 1.33e10 tau
+  output_times_yr: 4       # four equally spaced times up to t_end_yr
   relative_velocity: oc07_intermediate
   backend: dem
+  collision_mode: paper
   checkpoint_every_collisions: 20
   checkpoint_every_seconds: 60.0
+analysis:
+  seed: 2025
+  bootstrap: 50            # resamples over populations (few: 2 populations)
+  mean_size_times: 40
+  convergence:
+    t_min_yr: 0.0
+    t_max_yr: null
+  asd:
+    head_min: 1
+    head_max_mean_factor: 2.0
+    tail_min_mean_factor: 3.0
+    tail_method: mle
+    min_tail_count: 3

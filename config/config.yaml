@@ -1,0 +1,34 @@
+# Default laptop run (`make reproduce` or `snakemake --cores 2`): all three charges of the
+# paper, 14 populations of 50 dimers each, evolved to 10 yr with the resolved DEM ("paper"
+# collision mode): about half an hour on 2 cores (measured; see the README).  It shows the
+# early growth of the mean size and of the size distribution, the collision statistics and
+# the whole analysis chain; it is far too short and too small to reach the stationary state
+# (the paper's t* = 25-100 yr) or to resolve the exponential tail well, so its Table 2 is
+# not a reproduction.  The paper's scale is config/paper.yaml (a cluster).
+# Every key, with units and defaults: config/schema/config.schema.yaml.
+results: results
+kmc:
+  seed: 1
+  charges: [0.9, 1.0, 1.1]
+  populations: 14
+  n_dimers: 50             # N_A,init
+  t_end_yr: 10.0           # [yr], 1 yr = 1.33e10 tau
+  output_times_yr: 20      # every 0.5 yr
+  relative_velocity: oc07_intermediate
+  backend: dem
+  collision_mode: paper
+  checkpoint_every_collisions: 200
+  checkpoint_every_seconds: 120.0
+analysis:
+  seed: 2025
+  bootstrap: 1000          # resamples over populations
+  mean_size_times: 200     # <M>(t) every 0.05 yr
+  convergence:
+    t_min_yr: 0.0
+    t_max_yr: null
+  asd:
+    head_min: 1
+    head_max_mean_factor: 2.0
+    tail_min_mean_factor: 3.0
+    tail_method: mle
+    min_tail_count: 10

@@ -1,0 +1,31 @@
+# The paper's full run (section 3 of the paper): 3 charges x 56 populations of 500 neutral
+# dimers each, evolved to 98 yr with the resolved DEM ("paper" collision mode).  168 evolve
+# jobs of up to two weeks each (the paper's runtime per population): run it on a cluster,
+#   snakemake --configfile config/paper.yaml --workflow-profile profiles/slurm
+# Merged over config/config.yaml, so it sets every key that file sets.
+results: results
+kmc:
+  seed: 1
+  charges: [0.9, 1.0, 1.1]
+  populations: 56
+  n_dimers: 500            # N_A,init
+  t_end_yr: 98.0           # [yr]
+  output_times_yr: 49      # every 2 yr
+  relative_velocity: oc07_intermediate
+  backend: dem
+  collision_mode: paper
+  checkpoint_every_collisions: 1000
+  checkpoint_every_seconds: 600.0
+analysis:
+  seed: 2025
+  bootstrap: 1000
+  mean_size_times: 490     # <M>(t) every 0.2 yr
+  convergence:
+    t_min_yr: 0.0
+    t_max_yr: null
+  asd:
+    head_min: 1
+    head_max_mean_factor: 2.0
+    tail_min_mean_factor: 3.0
+    tail_method: mle
+    min_tail_count: 10

@@ -1,0 +1,335 @@
+"""Figures 1-6 of the paper from the workflow's results (physics.md section 9).
+
+Matplotlib's object-oriented interface with the Agg canvas: no display is needed and
+nothing changes the backend of the calling program.  Every function takes data (from
+:mod:`pyhybrid.analysis`) and the paths to write (``.png``, ``.pdf``, ...).  Sizes M are in
+particles, times in years, stopping times in s and velocities in m/s (physics.md section 0).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm, Normalize
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from .analysis import M0, SizeDistribution, convergence_model, rescale
+
+__all__ = [
+    "charge_colors",
+    "fig1_velocity_map",
+    "fig2_steps",
+    "fig3_collisions",
+    "fig4_convergence",
+    "fig5_asd_evolution",
+    "fig6_rescaled_asd",
+    "save",
+]
+
+FloatArray = NDArray[np.float64]
+DPI = 150
+
+
+def _figure(width: float, height: float) -> Figure:
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig: Figure, paths: Sequence[str | Path], dpi: int = DPI) -> None:
+    """Write ``fig`` to every path (format from the suffix), creating directories."""
+    for p in paths:
+        path = Path(p)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=dpi, metadata={"Software": None} if path.suffix == ".png" else None)
+
+
+def charge_colors(labels: Sequence[str]) -> dict[str, Any]:
+    """One colour per charge label, in increasing charge order (tab10)."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    return {lab: cmap(k % 10) for k, lab in enumerate(sorted(labels, key=float))}
+
+
+def _plain_log_axis(axis: Any) -> None:
+    """Log axis labelled with plain numbers at 1, 2, 5 x 10^k."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _q(label: str) -> str:
+    return f"$q = {label}\\,q_\\mathrm{{ref}}$"
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 1
+# --------------------------------------------------------------------------------------------
+
+
+def fig1_velocity_map(tau_s: FloatArray, dv: FloatArray, model: str,
+                      paths: Sequence[str | Path], marks: Mapping[str, float] | None = None,
+                      dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 1: rms relative velocity dv(tau_s1, tau_s2) [m/s] over the stopping times [s]
+    of the two partners (physics.md section 8) for the configured model; ``marks`` draws
+    named stopping times (e.g. monomer, dimer) as dashed lines."""
+    fig = _figure(5.6, 4.6)
+    ax = fig.add_subplot()
+    data = np.ma.masked_less_equal(np.asarray(dv, np.float64).T, 0.0)  # rows: tau_s2
+    vmin = float(data.min()) if data.count() else 1e-6
+    norm = LogNorm(vmin=max(vmin, float(data.max()) * 1e-6), vmax=float(data.max()))
+    mesh = ax.pcolormesh(tau_s, tau_s, data, norm=norm, shading="auto", cmap="viridis",
+                         rasterized=True)  # fmt: skip
+    levels = 10.0 ** np.arange(math.floor(math.log10(norm.vmin)),
+                               math.ceil(math.log10(norm.vmax)) + 1)  # fmt: skip
+    cs = ax.contour(tau_s, tau_s, data, levels=levels, colors="white", linewidths=0.6)
+    ax.clabel(cs, fmt=lambda v: f"{v:g} m/s", fontsize=7)
+    for k, (name, t) in enumerate((marks or {}).items()):
+        ax.axvline(t, color="0.9", ls="--", lw=0.8)
+        ax.axhline(t, color="0.9", ls="--", lw=0.8)
+        ax.text(t, tau_s[-1], f" {name}", rotation=90, va="top", ha="right" if k else "left",
+                color="white", fontsize=7)  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"stopping time $\tau_{s,1}$ [s]")
+    ax.set_ylabel(r"stopping time $\tau_{s,2}$ [s]")
+    ax.set_title(f"turbulent relative velocity ({model})", fontsize=10)
+    fig.colorbar(mesh, ax=ax, label=r"$\Delta v$ [m/s]")
+    save(fig, paths, dpi)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 2 and 3
+# --------------------------------------------------------------------------------------------
+
+
+def fig2_steps(collisions: Mapping[str, pd.DataFrame], paths: Sequence[str | Path],
+               max_points: int = 900, reference_slopes: Sequence[float] = (0.5, 1.0),
+               seed: int = 0, dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 2: DEM steps per collision against N_DEM, the particles in the collision, for
+    every charge (at most ``max_points`` randomly chosen collisions each, seeded; events
+    without a DEM run are left out), with reference power laws N_DEM^s through the
+    geometric mean of the points."""
+    fig = _figure(5.6, 4.3)
+    ax = fig.add_subplot()
+    colors = charge_colors(list(collisions))
+    rng = np.random.default_rng(seed)
+    all_n, all_s = [], []
+    for label in sorted(collisions, key=float):
+        df = collisions[label]
+        df = df[(df["status"] == 0) & (df["steps"] > 0)]
+        if len(df) > max_points:
+            df = df.iloc[np.sort(rng.choice(len(df), max_points, replace=False))]
+        if df.empty:
+            continue
+        n = df["n_dem"].to_numpy(np.float64)
+        s = df["steps"].to_numpy(np.float64)
+        jitter = np.exp(rng.uniform(-0.04, 0.04, n.size))  # separate the integer columns
+        ax.scatter(n * jitter, s, s=6, alpha=0.5, color=colors[label], lw=0,
+                   label=f"{_q(label)} ({len(df)} collisions)")  # fmt: skip
+        all_n.append(n)
+        all_s.append(s)
+    if all_n:
+        n, s = np.concatenate(all_n), np.concatenate(all_s)
+        grid = np.geomspace(n.min(), n.max(), 50)
+        for k, slope in enumerate(reference_slopes):
+            c = float(np.exp(np.mean(np.log(s) - slope * np.log(n))))
+            ax.plot(grid, c * grid**slope, color="0.2", ls=("--", ":", "-.")[k % 3], lw=1,
+                    label=f"$\\propto N_\\mathrm{{DEM}}^{{{slope:g}}}$")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    _plain_log_axis(ax.xaxis)
+    ax.set_xlabel(r"particles in the collision $N_\mathrm{DEM}$")
+    ax.set_ylabel("DEM time steps per collision")
+    ax.legend(fontsize=7)
+    save(fig, paths, dpi)
+    return fig
+
+
+def fig3_collisions(summaries: Mapping[str, pd.DataFrame], paths: Sequence[str | Path],
+                    dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 3: number of collisions against the number of agglomerates N_A at the end, one
+    point per population, coloured by charge; the marker tells the number of particles N at
+    the end (how often the population was topped up)."""
+    fig = _figure(5.6, 4.3)
+    ax = fig.add_subplot()
+    colors = charge_colors(list(summaries))
+    markers = "os^Dv<>p*h"
+    ns = sorted({int(n) for df in summaries.values() for n in df["n_particles"]})
+    for label in sorted(summaries, key=float):
+        df = summaries[label]
+        for k, n in enumerate(ns):
+            d = df[df["n_particles"] == n]
+            if d.empty:
+                continue
+            ax.scatter(d["n_agglomerates"], d["n_collisions"], color=colors[label],
+                       marker=markers[k % len(markers)], s=22, alpha=0.8,
+                       label=f"{_q(label)}, $N = {n}$")  # fmt: skip
+    ax.set_xlabel(r"agglomerates at the end $N_A$")
+    ax.set_ylabel("collisions simulated")
+    ax.legend(fontsize=7)
+    save(fig, paths, dpi)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 4
+# --------------------------------------------------------------------------------------------
+
+
+def fig4_convergence(mean_sizes: Mapping[str, tuple[FloatArray, FloatArray]],
+                     fits: Mapping[str, Mapping[str, float]], paths: Sequence[str | Path],
+                     m0: float = M0, dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 4: the collapsed mean size (<M> - <M>_0)/(<M>_inf - <M>_0) against t/t* for
+    every charge, with 1 - exp(-t/t*) (dashed); right panel: <M>(t) [particles] against
+    t [yr] with the fitted curves (physics.md section 9).
+
+    ``mean_sizes[label] = (t_yr, <M>)``, ``fits[label]`` has ``m_inf`` and ``t_star_yr``.
+    """
+    fig = _figure(9.0, 3.9)
+    ax, raw = fig.subplots(1, 2)
+    colors = charge_colors(list(mean_sizes))
+    xmax = 0.0
+    for label in sorted(mean_sizes, key=float):
+        t, m = mean_sizes[label]
+        fit = fits.get(label, {})
+        m_inf, t_star = float(fit.get("m_inf", math.nan)), float(fit.get("t_star_yr", math.nan))
+        linear = bool(fit.get("at_bound", False))
+        raw.plot(t, m, color=colors[label], lw=1.2,
+                 label=_q(label) + (" (linear growth, no fit)" if linear else ""))  # fmt: skip
+        if math.isfinite(m_inf) and math.isfinite(t_star) and m_inf != m0 and not linear:
+            x = t / t_star
+            xmax = max(xmax, float(x.max()))
+            ax.plot(x, (m - m0) / (m_inf - m0), color=colors[label], lw=1.2,
+                    label=f"{_q(label)}: $\\langle M\\rangle_\\infty$ = {m_inf:.3g}, "
+                          f"$t^*$ = {t_star:.3g} yr")  # fmt: skip
+            raw.plot(t, convergence_model(t, m_inf, t_star, m0), color=colors[label], lw=0.8,
+                     ls="--")  # fmt: skip
+    x = np.linspace(0, max(xmax, 1.0), 200)
+    ax.plot(x, 1 - np.exp(-x), color="0.2", ls="--", lw=1, label=r"$1 - e^{-t/t^*}$")
+    ax.set_xlabel(r"$t / t^*$")
+    ax.set_ylabel(r"$(\langle M\rangle - \langle M\rangle_0) / "
+                  r"(\langle M\rangle_\infty - \langle M\rangle_0)$")  # fmt: skip
+    ax.legend(fontsize=7)
+    raw.set_xlabel("time $t$ [yr]")
+    raw.set_ylabel(r"mean size $\langle M\rangle$ [particles]")
+    raw.legend(fontsize=7, title="data (solid), fit (dashed)", title_fontsize=7)
+    save(fig, paths, dpi)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 5 and 6
+# --------------------------------------------------------------------------------------------
+
+
+def fig5_asd_evolution(asds: Mapping[str, Sequence[tuple[float, SizeDistribution]]],
+                       paths: Sequence[str | Path],
+                       mean_sizes: Mapping[str, tuple[FloatArray, FloatArray]] | None = None,
+                       n_sizes: int = 120, dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 5: time evolution of the ASD, one panel per charge: the probability per unit
+    size p(M, t) (frequencies normalised by the number of agglomerates at that time) as
+    colour over time [yr] and size M [particles], interpolated log-log between the sizes
+    that occur (sizes beyond them: the colour of the smallest value); the white line is
+    <M>(t)."""
+    labels = sorted(asds, key=float)
+    fig = _figure(3.6 * len(labels) + 1.0, 3.8)
+    axes = np.atleast_1d(fig.subplots(1, len(labels), sharey=True, squeeze=False)[0])
+    m_max = max(float(d.size.max()) for lab in labels for _, d in asds[lab])
+    p_all = np.concatenate([d.p for lab in labels for _, d in asds[lab]])
+    norm = Normalize(vmin=math.floor(np.log10(p_all[p_all > 0].min())), vmax=0.0)
+    grid = np.geomspace(1.0, max(m_max, 2.0), n_sizes)
+    mesh = None
+    for ax, label in zip(axes, labels, strict=True):
+        series = sorted(asds[label], key=lambda td: td[0])
+        times = np.array([t for t, _ in series])
+        z = np.full((grid.size, times.size), np.nan)
+        for k, (_, d) in enumerate(series):
+            lx, lp = np.log(d.x), np.log10(d.p)
+            inside = (np.log(grid) >= lx[0] - 1e-9) & (np.log(grid) <= lx[-1] + 1e-9)
+            z[inside, k] = np.interp(np.log(grid[inside]), lx, lp) if lx.size > 1 else lp[0]
+        mesh = ax.pcolormesh(times, grid, z, norm=norm, shading="nearest", cmap="magma",
+                             rasterized=True)  # fmt: skip
+        ax.set_facecolor(mesh.cmap(0.0))  # no agglomerates of that size: p = 0
+        if mean_sizes and label in mean_sizes:
+            t, m = mean_sizes[label]
+            ax.plot(t, m, color="white", lw=1.0)
+        ax.set_yscale("log")
+        _plain_log_axis(ax.yaxis)
+        ax.set_xlabel("time $t$ [yr]")
+        ax.set_title(_q(label), fontsize=10)
+    axes[0].set_ylabel("agglomerate size $M$ [particles]")
+    if mesh is not None:
+        fig.colorbar(mesh, ax=list(axes), label=r"$\log_{10}$ p(M) [1/particle]")
+    save(fig, paths, dpi)
+    return fig
+
+
+def fig6_rescaled_asd(asds: Mapping[str, SizeDistribution], fits: Mapping[str, Mapping[str, float]],
+                      paths: Sequence[str | Path], t_yr: float | None = None,
+                      dpi: int = DPI) -> Figure:  # fmt: skip
+    """Fig. 6: the ASDs at the end time rescaled with their M* (M/M*, M* p), logarithmic
+    (top) and linear (bottom) abscissa; guides: exp(-M/M*) and the power law of the head
+    (mean slope), both through the geometric mean of the charges' fitted amplitudes.
+    Charges without a tail fit (M* NaN) are left out and named in the title."""
+    fig = _figure(5.6, 7.4)
+    top, bottom = fig.subplots(2, 1)
+    colors = charge_colors(list(asds))
+    tails, heads, slopes, skipped = [], [], [], []
+    xmin, xmax, head_end, tail_start = math.inf, 0.0, 0.0, math.inf
+    for label in sorted(asds, key=float):
+        fit = fits.get(label, {})
+        m_star = float(fit.get("m_star", math.nan))
+        if not (math.isfinite(m_star) and m_star > 0):
+            skipped.append(label)
+            continue
+        x, y = rescale(asds[label], m_star)
+        xmin, xmax = min(xmin, float(x.min())), max(xmax, float(x.max()))
+        for ax in (top, bottom):
+            ax.scatter(x, y, s=8, color=colors[label], alpha=0.7, lw=0,
+                       label=f"{_q(label)}, $M^*$ = {m_star:.3g}")  # fmt: skip
+        amp = float(fit.get("tail_amplitude", math.nan))
+        if math.isfinite(amp) and amp > 0:
+            tails.append(math.log(amp * m_star))
+            tail_start = min(tail_start, float(fit.get("tail_min", 0.0)) / m_star)
+        slope, icpt = float(fit.get("head_slope", math.nan)), float(fit.get("head_intercept",
+                                                                            math.nan))  # fmt: skip
+        if math.isfinite(slope) and math.isfinite(icpt):
+            slopes.append(slope)
+            heads.append(icpt + (1 + slope) * math.log(m_star))
+            head_end = max(head_end, float(fit.get("head_max", 0.0)) / m_star)
+    if xmax > 0:
+        for ax in (top, bottom):
+            if tails:  # over the fitted tail
+                xs = np.linspace(min(tail_start, xmax), xmax, 100)
+                ax.plot(xs, math.exp(float(np.mean(tails))) * np.exp(-xs), "k--", lw=1,
+                        label=r"$\propto e^{-M/M^*}$")  # fmt: skip
+            if heads:  # over the fitted head
+                s = float(np.mean(slopes))
+                xs = np.geomspace(xmin, max(min(head_end, xmax), xmin * 1.01), 100)
+                ax.plot(xs, math.exp(float(np.mean(heads))) * xs**s, "k:", lw=1,
+                        label=f"$\\propto (M/M^*)^{{{s:.2f}}}$")  # fmt: skip
+            ax.set_yscale("log")
+            ax.set_ylabel(r"$M^* p(M)$")
+        top.set_xscale("log")
+        bottom.set_xlim(0, xmax * 1.05)
+    top.set_xlabel(r"rescaled size $M / M^*$")
+    bottom.set_xlabel(r"rescaled size $M / M^*$")
+    title = "ASD" + (f" at t = {t_yr:g} yr" if t_yr is not None else "")
+    if skipped:
+        title += f" (no tail fit: q = {', '.join(skipped)})"
+    top.set_title(title, fontsize=10)
+    top.legend(fontsize=7)
+    save(fig, paths, dpi)
+    return fig
