@@ -12,6 +12,7 @@ test: core
 
 reproduce: core
 	$(VENV)/bin/snakemake --cores 2
+	$(VENV)/bin/snakemake --report results/report.html
 
 # Fail early, with the Debian package names, if the system libraries are missing.
 check-system:
