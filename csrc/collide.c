@@ -206,7 +206,9 @@ static double now(void) {
 /* fast mode: may the current fragments move as rigid bodies? (all quiescent, far apart) */
 static int may_freeze(hyb_ws *w, const hyb_params *p) {
     if (!hyb_fragments_all_quiet(w, p->temperature)) return 0;
-    return w->nfrag < 2 || hyb_fragments_min_gap(w) > p->freeze_gap_factor * p->switch_gap;
+    if (w->nfrag < 2) return 1;
+    if (p->fast_paper_thaw && !hyb_fragments_isolated(w, p->freeze_distance_factor)) return 0;
+    return hyb_fragments_min_gap(w) > p->freeze_gap_factor * p->switch_gap;
 }
 
 static int touching_between_bodies(const hyb_ws *w) {

@@ -272,6 +272,26 @@ int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, dou
         double t1 = t_lim;
         /* no gap can close by more than vclose * dt within a step (to first order) */
         if (vclose > 0.0) t1 = fmin(t1, *t + (gap - p->switch_gap) / vclose);
+        if (p->fast_paper_thaw) { /* the paper's window: soft within the freezing distance */
+            double margin = INFINITY, vrel = 0.0;
+            for (int A = 0; A < rb->nb; A++)
+                for (int B = A + 1; B < rb->nb; B++) {
+                    double dX[3], dV[3];
+                    for (int c = 0; c < 3; c++) {
+                        dX[c] = rb->y[NY * A + c] - rb->y[NY * B + c];
+                        dV[c] = rb->y[NY * A + 3 + c] - rb->y[NY * B + 3 + c];
+                    }
+                    double lim = p->freeze_distance_factor * fmax(extent(rb, A), extent(rb, B));
+                    margin = fmin(margin, v3_norm(dX) / lim - 1.0);
+                    if (v3_norm(dX) - lim < 0.02 * lim) margin = -1.0;
+                    vrel = fmax(vrel, v3_norm(dV) / lim);
+                }
+            if (margin < 0.0) {
+                reason = HYB_PHASE_GAP;
+                break;
+            }
+            if (vrel > 0.0) t1 = fmin(t1, *t + margin / vrel);
+        }
         if (h > t1 - *t) h = t1 - *t;
         double s0 = approach(rb, rb->y), t0 = *t;
         int st = gsl_odeiv2_evolve_apply(evolve, control, step, &sys, t, t1, &h, rb->y);

@@ -129,3 +129,24 @@ int hyb_fragments_all_quiet(hyb_ws *w, double temperature) {
         if (!(tmax[f] < temperature)) return 0;
     return 1;
 }
+
+int hyb_fragments_isolated(hyb_ws *w, double factor) {
+    /* every pair of fragments farther apart than factor x the larger extent (section 6) */
+    const int n = w->n, nf = w->nfrag;
+    const double *u = w->u;
+    double *rho = w->fscratch; /* per fragment: extent */
+    for (int f = 0; f < nf; f++) rho[f] = 0.0;
+    for (int k = 0; k < n; k++) {
+        const double *fr = w->frag + 7 * w->label[k];
+        double s[3] = {u[k] - fr[1], u[n + k] - fr[2], u[2 * n + k] - fr[3]};
+        double r = v3_norm(s) + HYB_R;
+        if (r > rho[w->label[k]]) rho[w->label[k]] = r;
+    }
+    for (int f = 0; f < nf; f++)
+        for (int g = f + 1; g < nf; g++) {
+            const double *a = w->frag + 7 * f, *b = w->frag + 7 * g;
+            double d[3] = {a[1] - b[1], a[2] - b[2], a[3] - b[3]};
+            if (v3_norm(d) <= factor * fmax(rho[f], rho[g])) return 0;
+        }
+    return 1;
+}

@@ -94,6 +94,7 @@ int hyb_fragments(hyb_ws *w);
 int hyb_fragments_receding(const hyb_ws *w);
 int hyb_fragments_all_quiet(hyb_ws *w, double temperature);
 void hyb_fragments_temperatures(hyb_ws *w, double *tmax);
+int hyb_fragments_isolated(hyb_ws *w, double factor);
 
 /* freeze.c: paper-mode freezing (section 6) */
 int hyb_frozen_alloc(hyb_ws *w);

@@ -65,6 +65,9 @@ class ContactParams:
     multipole_distance_factor : rigid bodies farther apart than this times the larger
         extent interact through multipoles, closer through the exact pairwise sum
         (physics.md section 4).
+    fast_paper_thaw : fast mode: also hand over to the resolved DEM within
+        freeze_distance_factor x the larger extent, and freeze again only beyond it, so that
+        agglomerates are soft where the paper's freezing has them soft.
     freezing : paper mode: freeze quiescent agglomerates far from all others into rigid
         bodies (physics.md section 6, the paper's method); False: resolved DEM throughout.
     freeze_distance_factor : freeze beyond, unfreeze within, this times the extent of the
@@ -101,6 +104,7 @@ class ContactParams:
     ode_eps_rel: float = 1e-10
     ode_eps_abs: float = 1e-12
     multipole_distance_factor: float = 3.0
+    fast_paper_thaw: bool = False
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3
@@ -108,7 +112,7 @@ class ContactParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("classic_sds", "freezing"):
+            if f.name in ("classic_sds", "freezing", "fast_paper_thaw"):
                 if not isinstance(value, bool):
                     raise ValueError(f"ContactParams.{f.name} must be a bool, got {value!r}")
                 continue

@@ -91,3 +91,21 @@ def test_fast_mode_reports_its_phases() -> None:
     assert 0 < s["rigid_time"] < s["simulated_time"]
     assert s["wall_time_rigid"] >= 0 and s["wall_time_resolved"] > 0
     assert s["mode"] == "fast"
+
+
+def test_paper_thaw_window_hands_over_at_the_freezing_distance() -> None:
+    """With fast_paper_thaw the agglomerates are soft inside 3 x the larger extent, as with
+    the paper's freezing, so for extended agglomerates the rigid approach ends earlier."""
+    gap = 1.0 - ph.static_overlap(1.0)
+    chain = ph.Agglomerate([[k * gap, 0.0, 0.0] for k in range(8)], [(-1.0) ** k for k in range(8)])
+    kw = dict(impact_parameter=0.0, mode="fast")
+    base = ph.collide(chain, chain, 1.0, **kw).stats
+    window = ph.collide(chain, chain, 1.0, params=ph.ContactParams(fast_paper_thaw=True), **kw)
+    s = window.stats
+    assert base["n_freeze"] >= 1 and s["n_freeze"] >= 1 and s["n_unfreeze"] >= 1
+    # tip to tip at v = 1: the rigid approach ends at a CoM distance of 3 rho = 12 instead
+    # of at a 2 d tip gap (CoM distance 10.1), about 2 tau earlier
+    assert s["resolved_steps"] > base["resolved_steps"]
+    assert 1.0 < base["rigid_time"] - s["rigid_time"] < 3.0
+    assert s["first_contact_time"] == pytest.approx(base["first_contact_time"], abs=0.01)
+    assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
