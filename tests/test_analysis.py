@@ -375,7 +375,8 @@ def test_schema_defaults_are_the_package_defaults():
         assert set(props) == {f.name for f in dataclasses.fields(obj)}, section
         for f in dataclasses.fields(obj):
             assert props[f.name]["default"] == getattr(obj, f.name), (section, f.name)
-            assert "[" in props[f.name]["description"] or f.name in ("classic_sds", "freezing")
+            flags = ("classic_sds", "freezing", "fast_paper_thaw")  # booleans carry no unit
+            assert "[" in props[f.name]["description"] or f.name in flags
 
 
 def test_check_config_names_the_key(tmp_path):

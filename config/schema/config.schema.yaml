@@ -186,6 +186,8 @@ properties:
                         description: "Fast mode - absolute tolerance of the rigid-body ODE [natural units]."}
           multipole_distance_factor: {type: number, minimum: 0, default: 3.0,
                                       description: "Rigid bodies beyond this x larger extent use multipoles [1]."}
+          fast_paper_thaw: {type: boolean, default: false,
+                            description: "Fast mode - also soft within the freezing distance."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
           freeze_distance_factor: {type: number, minimum: 1, default: 3.0,
