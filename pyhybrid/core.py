@@ -147,48 +147,28 @@ class State:
         )
 
 
+def _state_args(params: ContactParams, state: State) -> list[Any]:
+    """The leading arguments of hyb_forces / hyb_energies: parameters and the state arrays."""
+    return [params_struct(params), state.pos.shape[0], _dbuf(state.pos), _dbuf(state.vel),
+            _dbuf(state.omega), _dbuf(state.charge), state.pairs.shape[0], _ibuf(state.pairs),
+            _dbuf(state.springs)]  # fmt: skip
+
+
 def forces(params: ContactParams, state: State) -> tuple[Array, Array, Array]:
     """Forces, torques and C-SDS spring rates of a state (Coulomb + listed contact pairs)."""
     n, k = state.pos.shape[0], state.pairs.shape[0]
     F, T, ds = np.empty((n, 3)), np.empty((n, 3)), np.empty((k, SPRING_LEN))
     msg = ffi.new("char[]", lib.HYB_MSG_LEN)
-    st = lib.hyb_forces(
-        params_struct(params),
-        n,
-        _dbuf(state.pos),
-        _dbuf(state.vel),
-        _dbuf(state.omega),
-        _dbuf(state.charge),
-        k,
-        _ibuf(state.pairs),
-        _dbuf(state.springs),
-        _dbuf(F),
-        _dbuf(T),
-        _dbuf(ds),
-        msg,
-    )
+    st = lib.hyb_forces(*_state_args(params, state), _dbuf(F), _dbuf(T), _dbuf(ds), msg)
     raise_for_status(st, ffi.string(msg).decode())
     return F, T, ds
 
 
 def energies(params: ContactParams, state: State) -> dict[str, float]:
     """Energies of a state (physics.md section 5): kinetic, rotational, Hertz, springs, Coulomb."""
-    n, k = state.pos.shape[0], state.pairs.shape[0]
     e = np.empty(N_ENERGY)
     msg = ffi.new("char[]", lib.HYB_MSG_LEN)
-    st = lib.hyb_energies(
-        params_struct(params),
-        n,
-        _dbuf(state.pos),
-        _dbuf(state.vel),
-        _dbuf(state.omega),
-        _dbuf(state.charge),
-        k,
-        _ibuf(state.pairs),
-        _dbuf(state.springs),
-        _dbuf(e),
-        msg,
-    )
+    st = lib.hyb_energies(*_state_args(params, state), _dbuf(e), msg)
     raise_for_status(st, ffi.string(msg).decode())
     return dict(zip(ENERGY_NAMES, e.tolist(), strict=True))
 
