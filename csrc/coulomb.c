@@ -14,6 +14,17 @@
  * forces while the lane loop vectorises. */
 #define HYB_LANES 8
 
+/* Force on a charge at (xi, yi, zi) from q_j at (xj, yj, zj), times qi: one pair of the loop. */
+static inline void pair_force(double xi, double yi, double zi, double qi, double xj, double yj,
+                              double zj, double qj, double *sx, double *sy, double *sz) {
+    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
+    double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
+    double s = qi * qj * ir * ir * ir;
+    *sx = s * dx;
+    *sy = s * dy;
+    *sz = s * dz;
+}
+
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict y,
                         const double *restrict z, const double *restrict q,
@@ -30,10 +41,8 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
             double *restrict gx = fx + j, *restrict gy = fy + j, *restrict gz = fz + j;
 #pragma omp simd
             for (int l = 0; l < HYB_LANES; l++) {
-                double dx = xi - xj[l], dy = yi - yj[l], dz = zi - zj[l];
-                double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
-                double s = qi * qj[l] * ir * ir * ir;
-                double sx = s * dx, sy = s * dy, sz = s * dz;
+                double sx, sy, sz;
+                pair_force(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
                 ax[l] += sx;
                 ay[l] += sy;
                 az[l] += sz;
@@ -43,10 +52,8 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
             }
         }
         for (int l = 0; j < n; j++, l++) { /* the remainder, lane by lane */
-            double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-            double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
-            double s = qi * q[j] * ir * ir * ir;
-            double sx = s * dx, sy = s * dy, sz = s * dz;
+            double sx, sy, sz;
+            pair_force(xi, yi, zi, qi, x[j], y[j], z[j], q[j], &sx, &sy, &sz);
             ax[l] += sx;
             ay[l] += sy;
             az[l] += sz;
