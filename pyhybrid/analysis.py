@@ -45,7 +45,7 @@ from scipy.optimize import OptimizeWarning, curve_fit
 
 from .config import charge_key
 from .io import PopulationRecord, attr_value, read_population
-from .params import SI
+from .params import SI, YEAR_TAU
 
 __all__ = [
     "M0",
@@ -78,7 +78,6 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-YEAR_TAU: float = SI["year_tau"]
 #: <M>_0 of the convergence fit: every population starts as dimers (physics.md section 9).
 M0: float = 2.0
 #: The paper's Table 2 (physics.md section 9): charge factor -> values.

@@ -51,7 +51,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from .agglomerate import SPRING_LEN, Agglomerate
-from .params import SI
+from .params import YEAR_TAU
 
 __all__ = [
     "EVENT_COLUMNS",
@@ -68,7 +68,6 @@ __all__ = [
 
 FORMAT = "pyhybrid-population"
 FORMAT_VERSION = 1
-YEAR_TAU: float = SI["year_tau"]
 UNITS_NOTE = (
     "natural units: length d (particle diameter), mass m (particle mass), charge q_ref, "
     "time tau = sqrt(m d^3/q_ref^2) = 2.38e-3 s; velocity d/tau; energy m d^2/tau^2; "

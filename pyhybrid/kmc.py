@@ -58,7 +58,7 @@ from .kinetics import (
     stokes_number,
     stopping_time,
 )
-from .params import SI, ContactParams
+from .params import YEAR_TAU, ContactParams
 
 __all__ = [
     "YEAR_TAU",
@@ -82,7 +82,6 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 #: One year (the orbital period t_L of Table 1) in tau.
-YEAR_TAU: float = SI["year_tau"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -18,6 +18,9 @@ SI = {
     "year_tau": 1.33e10,  # one year (the orbital period t_L) in tau
 }
 
+#: one year in tau (Table 1: t_L = 1 yr = 1.33e10 tau); the one definition all modules use
+YEAR_TAU: float = SI["year_tau"]
+
 
 #: fields that must be strictly positive (the others only non-negative), and lower bounds
 _POSITIVE = frozenset(
