@@ -53,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         "fast": ("fast", p),
         "fast_exact": ("fast", ph.ContactParams(multipole_distance_factor=1e6)),
+        # fast mode soft exactly where paper mode is (within the freezing distance)
+        "fast_paper_thaw": ("fast", ph.ContactParams(fast_paper_thaw=True)),
     }
 
     def progress(k: int) -> None:
@@ -74,27 +76,41 @@ def main(argv: list[str] | None = None) -> int:
         "library_sizes": sizes.tolist(),
         "pair_sizes": cmp.sizes,
     }
+    # "contact": the bodies touched in both modes; "no_contact": in neither (pass-bys)
+    subsets = ("all", "contact", "no_contact")
     print(
-        f"\n{'comparison':24s} {'agree':>6s} {'nfrag KS p':>10s} {'largest KS p':>12s} "
-        f"{'E_diss KS p':>11s} {'E_diss Wilcoxon p':>17s} {'mean rel diff':>13s}"
+        f"\n{'comparison':26s} {'subset':>10s} {'coll':>5s} {'agree':>6s} {'nfrag KS p':>10s} "
+        f"{'largest KS p':>12s} {'E_diss KS p':>11s} {'Wilcoxon p':>10s} {'<E_diss> a':>10s} "
+        f"{'rel diff':>9s}"
     )
-    for b in ("no_freezing", "fast", "fast_exact"):
-        t = cmp.tests("paper", b)
-        report[f"paper_vs_{b}"] = t
-        print(
-            f"{'paper vs ' + b:24s} {t['agreement']:6.3f} {t['n_fragments_ks_p']:10.3f} "
-            f"{t['largest_ks_p']:12.3f} {t['energy_dissipated_ks_p']:11.3f} "
-            f"{t['energy_dissipated_wilcoxon_p']:17.3g} {t['energy_dissipated_rel_diff']:13.2e}"
-        )
-    for a, b in (("paper", "fast"), ("no_freezing", "paper"), ("no_freezing", "fast")):
-        print(f"\n{'N total':>12s} {'coll':>5s} {a + ' s':>14s} {b + ' s':>9s} {'ratio':>8s}")
-        rows = cmp.wall_ratios(a, b, edges)
-        report[f"wall_ratio_{a}_over_{b}"] = rows
-        for r in rows:
+    others = [m for m in modes if m != "paper"]
+    for b in others:
+        report[f"paper_vs_{b}"] = {w: cmp.tests("paper", b, w) for w in subsets}
+        report[f"paper_vs_{b}"]["contact_agreement"] = cmp.contact_agreement("paper", b)
+        for w in subsets:
+            t = report[f"paper_vs_{b}"][w]
             print(
-                f"{r['N_from']:5d}-{r['N_to']:<6g} {r['collisions']:5d} {r['wall_a_s']:14.2f} "
-                f"{r['wall_b_s']:9.2f} {r['ratio']:8.2f}"
+                f"{'paper vs ' + b:26s} {w:>10s} {t['collisions']:5.0f} {t['agreement']:6.3f} "
+                f"{t['n_fragments_ks_p']:10.3g} {t['largest_ks_p']:12.3g} "
+                f"{t['energy_dissipated_ks_p']:11.3g} {t['energy_dissipated_wilcoxon_p']:10.3g} "
+                f"{t['energy_dissipated_mean_a']:10.4f} {t['energy_dissipated_rel_diff']:+9.3f}"
             )
+    for a, b in [("paper", m) for m in others if m != "no_freezing"] + [
+        ("no_freezing", "paper"),
+        ("no_freezing", "fast"),
+    ]:
+        print(
+            f"\n{'N total':>12s} {'subset':>10s} {'coll':>5s} {a + ' s':>14s} {b + ' s':>16s} "
+            f"{'ratio':>8s}"
+        )
+        for w in subsets:
+            rows = cmp.wall_ratios(a, b, edges, w)
+            report[f"wall_ratio_{a}_over_{b}_{w}"] = rows
+            for r in rows:
+                print(
+                    f"{r['N_from']:5d}-{r['N_to']:<6g} {w:>10s} {r['collisions']:5d} "
+                    f"{r['wall_a_s']:14.2f} {r['wall_b_s']:16.2f} {r['ratio']:8.2f}"
+                )
         total = sum(cmp.wall[a]) / sum(cmp.wall[b])
         report[f"wall_ratio_{a}_over_{b}_total"] = total
         print(f"all: {a}/{b} wall-time ratio {total:.2f}")

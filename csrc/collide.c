@@ -307,7 +307,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     if (fast && may_freeze(&w, p)) rigid = 1;
     if (s->trace_every > 0) {
         double g0;
-        if (!hyb_candidates_build(&w, p->dt_max, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
+        if (!hyb_candidates_build(&w, p, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
         trace_row(&w, p, s, out, 0.0, 0.0);
     }
     for (;;) {
@@ -338,7 +338,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             t_quiet_all = -1.0;
         }
         double g_max;
-        if (!hyb_candidates_build(&w, p->dt_max, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
+        if (!hyb_candidates_build(&w, p, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
         /* section 5: dt = min(t_c(g_max) / n_c, dt_max) */
         double dt = fmin(hyb_contact_time(p, g_max) / p->steps_per_contact, p->dt_max);
         if (dt < out->dt_min) out->dt_min = dt;

@@ -68,8 +68,9 @@ static int verlet_rebuild(hyb_ws *w) {
     return 1;
 }
 
-int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max) {
+int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
     const int n = w->n;
+    const double dt_max = p->dt_max;
     const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
     const double *vx = w->u + 3 * n, *vy = w->u + 4 * n, *vz = w->u + 5 * n;
     /* A pair outside the Verlet list was >= 1 + skin apart at the rebuild and is now
@@ -105,7 +106,10 @@ int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max) {
             memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
         else
             memset(s, 0, HYB_SPRING_LEN * sizeof(double));
-        if (vrel > g) g = vrel;
+        /* section 5: g_max from |v_ij|, or from the normal speed (rigid rotation of
+         * touching pairs then does not shorten dt) */
+        double speed = p->dt_normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
+        if (speed > g) g = speed;
         m++;
     }
     /* swap the new list in */

@@ -51,6 +51,9 @@ typedef struct {
     double temperature_window;       /* time the threshold must hold (section 6) */
     double max_initial_overlap;      /* reject inputs whose particles overlap by more than this */
     int classic_sds;                 /* 0: continuous C-SDS (default); 1: Luding's reset */
+    int dt_normal_speed;             /* 0: g_max = largest |v_ij| of the candidate pairs
+                                        (section 5); 1: largest normal speed |v_ij . r_ij|/r_ij,
+                                        the speed that sets the HKK contact time */
     /* fast mode (architecture.md "Collision phases") */
     double switch_gap;               /* hand over to the resolved DEM below this gap [d] */
     double freeze_gap_factor;        /* freeze again only above factor * switch_gap */

@@ -79,7 +79,7 @@ int hyb_ws_reserve(hyb_ws *w, int cap);
 /* workspace.c */
 int hyb_ws_alloc(hyb_ws *w, int n, int cap);
 void hyb_ws_free(hyb_ws *w);
-int hyb_candidates_build(hyb_ws *w, double dt_max, double *g_max);
+int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max);
 void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt);
 
 /* integrate.c: forces and the explicit midpoint step (section 5) */

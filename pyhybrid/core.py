@@ -91,7 +91,7 @@ def params_struct(params: ContactParams) -> Any:
             p.tc_coeff = float(value)
         elif name == "steps_per_contact":
             p.steps_per_contact = float(value)
-        elif name in ("classic_sds", "freezing", "min_freeze_size", "fast_paper_thaw"):
+        elif isinstance(value, bool) or name == "min_freeze_size":
             setattr(p, name, int(value))
         else:
             setattr(p, name, float(value))

@@ -51,6 +51,10 @@ class ContactParams:
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
+    dt_normal_speed : take g_max as the largest normal speed |v_ij . r_ij| / r_ij of the
+        candidate pairs, the impact speed that sets the HKK contact time, instead of the
+        largest |v_ij| (section 5, the paper's rule: False).  Rigid rotation of touching
+        pairs then no longer shortens dt; oblique impacts still get n_c steps per contact.
     contact_time_coeff, contact_time_exponent : t_c(g) = coeff * g**(-exponent) [tau]
         (section 2 fit: 0.0179 g^-0.192).
     d_init_factor : initial CoM distance / extent of the larger agglomerate (section 7).
@@ -93,6 +97,7 @@ class ContactParams:
     torsion_length: float = 1.0
     dt_max: float = 1e-3
     steps_per_contact: float = 50.0
+    dt_normal_speed: bool = False
     contact_time_coeff: float = 0.0179
     contact_time_exponent: float = 0.192
     d_init_factor: float = 10.0
@@ -115,7 +120,7 @@ class ContactParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("classic_sds", "freezing", "fast_paper_thaw"):
+            if f.type in ("bool", bool):
                 if not isinstance(value, bool):
                     raise ValueError(f"ContactParams.{f.name} must be a bool, got {value!r}")
                 continue

@@ -7,6 +7,7 @@ Used by ``bench/equivalence.py`` (the full study) and by the test suite (a reduc
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -59,6 +60,20 @@ def grow_library(
     return library
 
 
+_TEST_KEYS = (
+    "n_fragments_ks_p",
+    "n_fragments_mw_p",
+    "largest_ks_p",
+    "largest_mw_p",
+    "energy_dissipated_ks_p",
+    "energy_dissipated_mean_a",
+    "energy_dissipated_mean_diff",
+    "energy_dissipated_rel_diff",
+    "energy_dissipated_wilcoxon_p",
+    "agreement",
+)
+
+
 @dataclass
 class Comparison:
     """Outcomes of the same collisions (same b, orientations) in several modes."""
@@ -69,12 +84,32 @@ class Comparison:
     dissipated: dict[str, list[float]] = field(default_factory=dict)
     wall: dict[str, list[float]] = field(default_factory=dict)
     steps: dict[str, list[int]] = field(default_factory=dict)
+    touched: dict[str, list[bool]] = field(default_factory=dict)
 
-    def add(self, mode: str, sizes: list[int], dissipated: float, wall: float, steps: int) -> None:
+    def add(
+        self,
+        mode: str,
+        sizes: list[int],
+        dissipated: float,
+        wall: float,
+        steps: int,
+        touched: bool = True,
+    ) -> None:
+        """Record one collision of ``mode``; ``touched``: the two bodies came into contact."""
         self.outcomes.setdefault(mode, []).append(sorted(sizes, reverse=True))
         self.dissipated.setdefault(mode, []).append(dissipated)
         self.wall.setdefault(mode, []).append(wall)
         self.steps.setdefault(mode, []).append(steps)
+        self.touched.setdefault(mode, []).append(touched)
+
+    def subset(self, a: str, b: str, which: str) -> np.ndarray:
+        """Mask of the collisions in ``which``: "all", "contact" (the bodies touched in both
+        modes) or "no_contact" (they touched in neither: the draws that pass by)."""
+        ta, tb = np.array(self.touched[a], bool), np.array(self.touched[b], bool)
+        masks = {"all": np.ones(ta.size, bool), "contact": ta & tb, "no_contact": ~ta & ~tb}
+        if which not in masks:
+            raise ValueError(f"which must be one of {tuple(masks)}, got {which!r}")
+        return masks[which]
 
     def n_fragments(self, mode: str) -> np.ndarray:
         return np.array([len(o) for o in self.outcomes[mode]])
@@ -82,40 +117,55 @@ class Comparison:
     def largest(self, mode: str) -> np.ndarray:
         return np.array([o[0] for o in self.outcomes[mode]])
 
-    def agreement(self, a: str, b: str) -> float:
-        """Fraction of collisions with identical fragment sizes in modes a and b."""
+    def agreement(self, a: str, b: str, which: str = "all") -> float:
+        """Fraction of the collisions of ``which`` (see ``subset``) with identical fragment
+        sizes in modes a and b."""
         same = [x == y for x, y in zip(self.outcomes[a], self.outcomes[b], strict=True)]
-        return float(np.mean(same))
+        return float(np.mean(np.array(same)[self.subset(a, b, which)]))
 
-    def tests(self, a: str, b: str) -> dict[str, float]:
+    def tests(self, a: str, b: str, which: str = "all") -> dict[str, float]:
         """Two-sample p-values (Kolmogorov-Smirnov; Mann-Whitney for the discrete counts)
-        of the fragment number, the largest fragment mass and the energy dissipated."""
-        out: dict[str, float] = {}
+        of the fragment number, the largest fragment mass and the energy dissipated, the
+        paired Wilcoxon p-value of the energy dissipated and the agreement rate, on the
+        collisions of ``which`` (see ``subset``); NaN where fewer than 2 collisions."""
+        sel = self.subset(a, b, which)
+        out: dict[str, float] = {"collisions": float(sel.sum())}
+        if sel.sum() < 2:
+            return out | dict.fromkeys(_TEST_KEYS, math.nan)
         for name, get in (("n_fragments", self.n_fragments), ("largest", self.largest)):
-            x, y = get(a), get(b)
+            x, y = get(a)[sel], get(b)[sel]
             out[f"{name}_ks_p"] = float(stats.ks_2samp(x, y).pvalue)
             out[f"{name}_mw_p"] = (
                 1.0
                 if np.array_equal(np.sort(x), np.sort(y))
                 else float(stats.mannwhitneyu(x, y).pvalue)
             )
-        out["energy_dissipated_ks_p"] = float(
-            stats.ks_2samp(self.dissipated[a], self.dissipated[b]).pvalue
-        )
-        da, db = np.array(self.dissipated[a]), np.array(self.dissipated[b])
+        da, db = np.array(self.dissipated[a])[sel], np.array(self.dissipated[b])[sel]
+        out["energy_dissipated_ks_p"] = float(stats.ks_2samp(da, db).pvalue)
+        out["energy_dissipated_mean_a"] = float(np.mean(da))
         out["energy_dissipated_mean_diff"] = float(np.mean(db - da))
         out["energy_dissipated_rel_diff"] = float(np.mean(db - da) / np.mean(np.abs(da)))
-        out["energy_dissipated_wilcoxon_p"] = float(stats.wilcoxon(da, db).pvalue)
-        out["agreement"] = self.agreement(a, b)
+        out["energy_dissipated_wilcoxon_p"] = (
+            1.0 if np.array_equal(da, db) else float(stats.wilcoxon(da, db).pvalue)
+        )
+        out["agreement"] = self.agreement(a, b, which)
         return out
 
-    def wall_ratios(self, a: str, b: str, edges: Sequence[int]) -> list[dict[str, Any]]:
-        """Wall-time ratio a/b per class of total particle number (lower edges)."""
+    def contact_agreement(self, a: str, b: str) -> float:
+        """Fraction of collisions in which the bodies touched in both modes or in neither."""
+        return float(np.mean(np.equal(self.touched[a], self.touched[b])))
+
+    def wall_ratios(
+        self, a: str, b: str, edges: Sequence[int], which: str = "all"
+    ) -> list[dict[str, Any]]:
+        """Wall-time ratio a/b per class of total particle number (lower edges), on the
+        collisions of ``which`` (see ``subset``)."""
         n = np.array([x + y for x, y in self.sizes])
         wa, wb = np.array(self.wall[a]), np.array(self.wall[b])
+        mask = self.subset(a, b, which)
         rows = []
         for lo, hi in zip(edges, list(edges[1:]) + [np.inf], strict=True):
-            sel = (n >= lo) & (n < hi)
+            sel = (n >= lo) & (n < hi) & mask
             if sel.any():
                 rows.append(
                     {
@@ -166,6 +216,7 @@ def compare(
                 r.stats["energy_dissipated"],
                 wall,
                 r.stats["steps"] + r.stats["rigid_steps"],
+                not math.isnan(r.stats["first_contact_time"]),
             )
         done += 1
         if progress:

@@ -375,8 +375,9 @@ def test_schema_defaults_are_the_package_defaults():
         assert set(props) == {f.name for f in dataclasses.fields(obj)}, section
         for f in dataclasses.fields(obj):
             assert props[f.name]["default"] == getattr(obj, f.name), (section, f.name)
-            flags = ("classic_sds", "freezing", "fast_paper_thaw")  # booleans carry no unit
-            assert "[" in props[f.name]["description"] or f.name in flags
+            # booleans carry no unit
+            assert "[" in props[f.name]["description"] or props[f.name]["type"] == "boolean"
+            assert (props[f.name]["type"] == "boolean") == (f.type in ("bool", bool)), f.name
 
 
 def test_check_config_names_the_key(tmp_path):

@@ -19,16 +19,48 @@ def comparison():
         "paper": ("paper", ph.ContactParams()),
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         "fast": ("fast", ph.ContactParams()),
+        "fast_paper_thaw": ("fast", ph.ContactParams(fast_paper_thaw=True)),
     }
     return compare(library, 24, rng, modes)
 
 
-@pytest.mark.parametrize("other", ["no_freezing", "fast"])
-def test_outcome_distributions_are_indistinguishable(comparison, other: str) -> None:
-    t = comparison.tests("paper", other)
+@pytest.mark.parametrize("other", ["no_freezing", "fast", "fast_paper_thaw"])
+@pytest.mark.parametrize("which", ["all", "contact"])
+def test_outcome_distributions_are_indistinguishable(comparison, other: str, which: str) -> None:
+    t = comparison.tests("paper", other, which)
     assert t["agreement"] >= 0.75  # identical fragment sizes, collision by collision
     for key in ("n_fragments_ks_p", "largest_ks_p", "energy_dissipated_ks_p"):
         assert t[key] > 0.05, key
+
+
+def test_pass_bys_are_the_same_draws_in_every_mode(comparison) -> None:
+    # whether the bodies touch at all is decided by the orbit, which all modes share
+    for other in ("no_freezing", "fast", "fast_paper_thaw"):
+        assert comparison.contact_agreement("paper", other) >= 0.9
+    n = len(comparison.sizes)
+    hits = comparison.subset("paper", "fast", "contact").sum()
+    misses = comparison.subset("paper", "fast", "no_contact").sum()
+    assert 0 < hits < n and 0 < misses < n and hits + misses <= n
+    # a pass-by leaves the two bodies as they were
+    for k in np.flatnonzero(comparison.subset("paper", "fast", "no_contact")):
+        assert sorted(comparison.sizes[k], reverse=True) == comparison.outcomes["paper"][k]
+
+
+def test_subsets_and_small_samples() -> None:
+    from pyhybrid.validation import Comparison
+
+    c = Comparison(("a", "b"))
+    c.add("a", [3], 1.0, 0.1, 10, touched=True)
+    c.add("b", [3], 1.1, 0.1, 10, touched=True)
+    c.add("a", [2, 1], 0.0, 0.1, 10, touched=False)
+    c.add("b", [2, 1], 0.0, 0.1, 10, touched=True)
+    assert c.subset("a", "b", "contact").tolist() == [True, False]
+    assert c.subset("a", "b", "no_contact").tolist() == [False, False]
+    assert c.contact_agreement("a", "b") == 0.5
+    t = c.tests("a", "b", "contact")
+    assert t["collisions"] == 1 and np.isnan(t["energy_dissipated_ks_p"])
+    with pytest.raises(ValueError, match="which"):
+        c.subset("a", "b", "hits")
 
 
 def test_the_sample_spans_sizes_and_outcomes(comparison) -> None:

@@ -157,6 +157,8 @@ properties:
                    description: "Largest DEM step [tau]."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
                               description: "n_c, steps per contact time [1]."}
+          dt_normal_speed: {type: boolean, default: false,
+                            description: "dt from the normal speed of candidate pairs instead of |v_ij| (section 5)."}
           contact_time_coeff: {type: number, exclusiveMinimum: 0, default: 0.0179,
                                description: "t_c(g) = coeff g^(-exponent): coeff [tau at g = 1 d/tau]."}
           contact_time_exponent: {type: number, minimum: 0, default: 0.192,

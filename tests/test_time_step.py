@@ -1,0 +1,84 @@
+"""The DEM step size rule dt = min(t_c(g_max) / n_c, dt_max) (physics.md section 5) with g_max
+from |v_ij| (the paper's rule) or from the normal speed (``dt_normal_speed``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import NEAR, head_on, pade_restitution
+
+import pyhybrid as ph
+
+
+@pytest.mark.parametrize("g", [0.01, 1.0])
+def test_head_on_impacts_do_not_depend_on_the_rule(g: float) -> None:
+    # head on, v_ij is normal: both rules see the same speed, step for step
+    a, b = head_on(g), head_on(g, dt_normal_speed=True)
+    assert np.array_equal(a.trace.to_numpy(), b.trace.to_numpy())
+
+
+def t_c(p: ph.ContactParams, g: float) -> float:
+    """Contact-time law of physics.md section 2 [tau]."""
+    return p.contact_time_coeff * g ** (-p.contact_time_exponent)
+
+
+def spinning_dimer(omega: float, q: float = 1.0) -> ph.Agglomerate:
+    """A +q/-q dimer along x rotating rigidly about z at ``omega`` [1/tau]."""
+    d = ph.dimer(q)
+    w = np.array([0.0, 0.0, omega])
+    vel = np.cross(w, d.positions)
+    return ph.Agglomerate(d.positions, d.signs, q, vel, np.tile(w, (2, 1)), d.contacts)
+
+
+def test_rigid_rotation_shortens_dt_only_with_the_relative_speed() -> None:
+    omega, p = 0.5, ph.ContactParams(d_init_factor=50.0)
+    kw = {"impact_parameter": 40.0, "trace_every": 1, "max_steps": 3000}
+    other = ph.dimer(1.0)  # passes 40 d away: its dipole field hardly torques the spinner
+    rel = ph.collide(spinning_dimer(omega), other, 1.0, params=p, **kw)
+    p_n = ph.ContactParams(d_init_factor=50.0, dt_normal_speed=True)
+    nor = ph.collide(spinning_dimer(omega), other, 1.0, params=p_n, **kw)
+    # |v_ij| of the touching pair is omega x its length (~1 d): t_c(omega) / n_c
+    expected = t_c(p, omega * (1.0 - ph.static_overlap(1.0))) / 50.0
+    assert expected < 0.5 * p.dt_max
+    assert np.allclose(rel.trace.dt.iloc[1:], expected, rtol=2e-2)
+    # the normal speed is only the dimer's small centrifugal oscillation
+    assert np.median(nor.trace.dt.iloc[1:]) == p.dt_max
+    # the same physics either way: the spinner keeps its rate (rolling springs stay at rest)
+    for r in (rel, nor):
+        assert np.allclose(r.fragments[0].angular_velocities[:, 2], omega, rtol=1e-3)
+
+
+def oblique(g: float, **params: object) -> tuple[float, float, ph.CollisionResult]:
+    """Uncharged monomers at impact parameter b = 0.5 d: normal restitution, normal speed at
+    the first touch (straight-line approach) and the result."""
+    bimp = 0.5
+    p = ph.ContactParams(**{**NEAR, **params})
+    res = ph.collide(
+        ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=bimp, params=p, trace_every=1
+    )
+    r0 = np.array([res.stats["d_init"], 0.0, 0.0])
+    u0 = np.array([-np.sqrt(g**2 - (bimp * g / r0[0]) ** 2), bimp * g / r0[0], 0.0])
+    # first touch on the line r0 + u0 t: |r| = 1
+    t = (-(r0 @ u0) - np.sqrt((r0 @ u0) ** 2 - (u0 @ u0) * (r0 @ r0 - 1.0))) / (u0 @ u0)
+    n = (r0 + u0 * t) / np.linalg.norm(r0 + u0 * t)
+    g_n = -(u0 @ n)
+    assert g_n == pytest.approx(g * np.sqrt(1 - bimp**2), rel=1e-6)
+    a, b = res.fragments
+    return float((b.velocity - a.velocity) @ n / g_n), float(g_n), res
+
+
+@pytest.mark.parametrize("g", [0.1, 1.0])
+def test_oblique_impact_gets_n_c_steps_at_its_normal_speed(g: float) -> None:
+    e_n, g_n, res = oblique(g, dt_normal_speed=True)
+    # dt in contact is set by the normal speed: t_c(g_n) / n_c at the first touching step
+    tr = res.trace
+    first = tr.index[tr.n_touching > 0][0]
+    assert tr.dt[first] == pytest.approx(t_c(ph.ContactParams(), g_n) / 50.0, rel=2e-2)
+    # both rules converge to the same restitution as n_c grows (n_c = 800: the limit)
+    limit = [oblique(g, dt_normal_speed=r, steps_per_contact=800.0)[0] for r in (False, True)]
+    assert limit[0] == pytest.approx(limit[1], abs=2e-5)
+    # and at n_c = 50 the error stays that of head-on impacts (test_contact_laws: < 2.5e-3)
+    assert abs(e_n - limit[1]) < 2.5e-3 * limit[1]
+    assert abs(oblique(g)[0] - limit[0]) < 2.5e-3 * limit[0]
+    # the oblique geometry itself moves e_n below the head-on (Pade) value by < 0.5 %
+    assert limit[1] == pytest.approx(pade_restitution(g_n), rel=5e-3)
