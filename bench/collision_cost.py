@@ -115,8 +115,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--v", type=_speed, default="oc07",
                    help="free relative speed [d/tau] or 'oc07' for the size-appropriate "
                         "oc07_intermediate rms speed (default)")  # fmt: skip
-    p.add_argument("--d-init-factor", type=float, default=ph.ContactParams().d_init_factor,
-                   help="initial distance / larger extent (default: Table 1, %(default)g)")
+    p.add_argument(
+        "--d-init-factor",
+        type=float,
+        default=ph.ContactParams().d_init_factor,
+        help="initial distance / larger extent (default: Table 1, %(default)g)",
+    )
     args = p.parse_args(argv)
     if args.collisions < 1:
         p.error("--collisions must be >= 1")
@@ -271,8 +275,12 @@ def ratios(sizes: list[dict[str, Any]]) -> list[dict[str, Any]]:
         if prev is not None:
             measured = cur["wall_per_step"] / prev["wall_per_step"]
             expected = cur["pairs"] / prev["pairs"]
-            row.update(from_n=prev["n"], step_time_ratio=measured, n2_expected_ratio=expected,
-                       scaling_exponent=math.log(measured) / math.log(cur["n"] / prev["n"]))
+            row.update(
+                from_n=prev["n"],
+                step_time_ratio=measured,
+                n2_expected_ratio=expected,
+                scaling_exponent=math.log(measured) / math.log(cur["n"] / prev["n"]),
+            )
         rows.append(row)
     return rows
 
@@ -291,8 +299,9 @@ def machine_info() -> dict[str, Any]:
         "core_build_hash": ph.core_build_hash(),
         # hash of the C sources beside the package (None if absent): differs from the build
         # hash when the loaded core is older than the sources
-        "core_source_hash": source_hash() if (source_hash := getattr(core, "_source_hash",
-                                                                      None)) else None,  # fmt: skip
+        "core_source_hash": source_hash()
+        if (source_hash := getattr(core, "_source_hash", None))
+        else None,  # fmt: skip
     }
 
 

@@ -3,10 +3,13 @@
 Grows a library of quiescent agglomerates from dimers by DEM collisions, draws collisions
 from it like a growing population draws them (random pairs, the Ormel & Cuzzi relative
 speed, random impact parameter and orientations), runs each collision in paper mode (with
-and without freezing) and fast mode with the same random numbers, and prints two-sample
-p-values of the fragment number, the largest fragment mass and the energy dissipated, the
-per-collision agreement rate and the wall-time ratios per size class, all measured in this
-one run.
+and without freezing) and in the fast-mode variants (soft within the paper's freezing
+distance, the default, or only inside the switch gap; each with the paper's step-size rule
+and with ``dt_normal_speed``) with the same random numbers, and prints two-sample p-values
+of the fragment number, the largest fragment mass and the energy dissipated, the paired
+Wilcoxon p-value and the per-collision agreement rate, on all collisions and separately on
+those where the bodies touch and on the pass-bys, and the wall-time ratios per size class,
+all measured in this one run.
 
     python bench/equivalence.py --collisions 300 --max-size 100 --json equivalence.json
 """
@@ -51,10 +54,15 @@ def main(argv: list[str] | None = None) -> int:
     modes = {
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
+        # fast mode, soft where paper mode is (within the freezing distance): the default
         "fast": ("fast", p),
-        "fast_exact": ("fast", ph.ContactParams(multipole_distance_factor=1e6)),
-        # fast mode soft exactly where paper mode is (within the freezing distance)
-        "fast_paper_thaw": ("fast", ph.ContactParams(fast_paper_thaw=True)),
+        "fast_normal_dt": ("fast", ph.ContactParams(dt_normal_speed=True)),
+        # fast mode soft only inside the switch gap
+        "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False)),
+        "fast_gap_normal_dt": (
+            "fast",
+            ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=True),
+        ),
     }
 
     def progress(k: int) -> None:

@@ -39,7 +39,7 @@ void hyb_params_default(hyb_params *p) {
     p->ode_eps_rel = 1e-10;
     p->ode_eps_abs = 1e-12;
     p->multipole_distance_factor = 3.0; /* section 4: exact sum inside 3 rho_max */
-    p->fast_paper_thaw = 0;
+    p->fast_paper_thaw = 1;        /* soft where the paper is: the validated window */
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;

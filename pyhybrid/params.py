@@ -74,7 +74,10 @@ class ContactParams:
         (physics.md section 4).
     fast_paper_thaw : fast mode: also hand over to the resolved DEM within
         freeze_distance_factor x the larger extent, and freeze again only beyond it, so that
-        agglomerates are soft where the paper's freezing has them soft.
+        agglomerates are soft where the paper's freezing has them soft (default; the
+        variant that the equivalence study cannot tell from paper mode).  False: soft only
+        inside the switch gap, faster, but pass-bys then miss the restructuring that paper
+        mode resolves (README "Collision modes").
     freezing : paper mode: freeze quiescent agglomerates far from all others into rigid
         bodies (physics.md section 6, the paper's method); False: resolved DEM throughout.
     freeze_distance_factor : freeze beyond, unfreeze within, this times the extent of the
@@ -112,7 +115,7 @@ class ContactParams:
     ode_eps_rel: float = 1e-10
     ode_eps_abs: float = 1e-12
     multipole_distance_factor: float = 3.0
-    fast_paper_thaw: bool = False
+    fast_paper_thaw: bool = True
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3

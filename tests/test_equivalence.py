@@ -19,12 +19,12 @@ def comparison():
         "paper": ("paper", ph.ContactParams()),
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         "fast": ("fast", ph.ContactParams()),
-        "fast_paper_thaw": ("fast", ph.ContactParams(fast_paper_thaw=True)),
+        "fast_normal_dt": ("fast", ph.ContactParams(dt_normal_speed=True)),
     }
     return compare(library, 24, rng, modes)
 
 
-@pytest.mark.parametrize("other", ["no_freezing", "fast", "fast_paper_thaw"])
+@pytest.mark.parametrize("other", ["no_freezing", "fast", "fast_normal_dt"])
 @pytest.mark.parametrize("which", ["all", "contact"])
 def test_outcome_distributions_are_indistinguishable(comparison, other: str, which: str) -> None:
     t = comparison.tests("paper", other, which)
@@ -35,7 +35,7 @@ def test_outcome_distributions_are_indistinguishable(comparison, other: str, whi
 
 def test_pass_bys_are_the_same_draws_in_every_mode(comparison) -> None:
     # whether the bodies touch at all is decided by the orbit, which all modes share
-    for other in ("no_freezing", "fast", "fast_paper_thaw"):
+    for other in ("no_freezing", "fast", "fast_normal_dt"):
         assert comparison.contact_agreement("paper", other) >= 0.9
     n = len(comparison.sizes)
     hits = comparison.subset("paper", "fast", "contact").sum()

@@ -94,13 +94,15 @@ def test_fast_mode_reports_its_phases() -> None:
 
 
 def test_paper_thaw_window_hands_over_at_the_freezing_distance() -> None:
-    """With fast_paper_thaw the agglomerates are soft inside 3 x the larger extent, as with
-    the paper's freezing, so for extended agglomerates the rigid approach ends earlier."""
+    """With fast_paper_thaw (default) the agglomerates are soft inside 3 x the larger extent,
+    as with the paper's freezing, so for extended agglomerates the rigid approach ends
+    earlier than with the switch gap alone."""
     gap = 1.0 - ph.static_overlap(1.0)
     chain = ph.Agglomerate([[k * gap, 0.0, 0.0] for k in range(8)], [(-1.0) ** k for k in range(8)])
     kw = dict(impact_parameter=0.0, mode="fast")
-    base = ph.collide(chain, chain, 1.0, **kw).stats
-    window = ph.collide(chain, chain, 1.0, params=ph.ContactParams(fast_paper_thaw=True), **kw)
+    base = ph.collide(chain, chain, 1.0, params=ph.ContactParams(fast_paper_thaw=False), **kw)
+    base = base.stats
+    window = ph.collide(chain, chain, 1.0, **kw)
     s = window.stats
     assert base["n_freeze"] >= 1 and s["n_freeze"] >= 1 and s["n_unfreeze"] >= 1
     # tip to tip at v = 1: the rigid approach ends at a CoM distance of 3 rho = 12 instead

@@ -188,7 +188,7 @@ properties:
                         description: "Fast mode - absolute tolerance of the rigid-body ODE [natural units]."}
           multipole_distance_factor: {type: number, minimum: 0, default: 3.0,
                                       description: "Rigid bodies beyond this x larger extent use multipoles [1]."}
-          fast_paper_thaw: {type: boolean, default: false,
+          fast_paper_thaw: {type: boolean, default: true,
                             description: "Fast mode - also soft within the freezing distance."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
