@@ -1,6 +1,7 @@
 # The paper's full run (section 3 of the paper): 3 charges x 56 populations of 500 neutral
-# dimers each, evolved to 98 yr with the resolved DEM ("paper" collision mode).  168 evolve
-# jobs of up to two weeks each (the paper's runtime per population): run it on a cluster,
+# dimers each, evolved to 98 yr with the fast collision mode (the paper's outcome statistics,
+# README "Collision modes"; `collision_mode: paper` is the paper's method, whose runtime was
+# up to two weeks per population).  168 evolve jobs: run it on a cluster,
 #   snakemake --configfile config/paper.yaml --workflow-profile profiles/slurm
 # Merged over config/config.yaml, so it sets every key that file sets.
 results: results
@@ -13,7 +14,9 @@ kmc:
   output_times_yr: 49      # every 2 yr
   relative_velocity: oc07_intermediate
   backend: dem
-  collision_mode: paper
+  collision_mode: fast     # statistically equivalent to `paper` (README "Collision modes")
+  contact:
+    dt_normal_speed: true  # dt from the normal speed of candidate pairs (validated the same way)
   checkpoint_every_collisions: 1000
   checkpoint_every_seconds: 600.0
 analysis:

@@ -13,7 +13,9 @@ kmc:
   output_times_yr: 4       # four equally spaced times up to t_end_yr
   relative_velocity: oc07_intermediate
   backend: dem
-  collision_mode: paper
+  collision_mode: fast     # statistically equivalent to `paper` (README "Collision modes")
+  contact:
+    dt_normal_speed: true  # dt from the normal speed of candidate pairs (validated the same way)
   checkpoint_every_collisions: 20
   checkpoint_every_seconds: 60.0
 analysis:

@@ -38,8 +38,10 @@ sections 8-9).  Natural units of physics.md section 0 unless stated otherwise.
 ``top_up`` : bool, default true
     Duplicate the population when N_A <= N_A,init / 2 (Liffman 1992, section 8).  Switching
     it off is meant for tests against the fixed-volume analytic solution.
-``collision_mode`` : str, default "paper"
-    Mode of the collision core (``pyhybrid.collide(mode=...)``, architecture.md).
+``collision_mode`` : str, default "fast"
+    Mode of the collision core (``pyhybrid.collide(mode=...)``, architecture.md): "fast"
+    (rigid-body phases where the paper's freezing has the agglomerates rigid, shown
+    equivalent to "paper" in bench/equivalence.py) or "paper" (the paper's method).
 ``checkpoint_every_collisions`` : int >= 0, default 1000
     Write a checkpoint after this many KMC events (0: never on a count).
 ``checkpoint_every_seconds`` : number >= 0 [s wall clock], default 600
@@ -148,7 +150,7 @@ class KMCConfig:
     kernel: str = "physical"
     constant_kernel: float = 1.0
     top_up: bool = True
-    collision_mode: str = "paper"
+    collision_mode: str = "fast"
     checkpoint_every_collisions: int = 1000
     checkpoint_every_seconds: float = 600.0
     gas: GasParams = field(default_factory=GasParams)

@@ -21,6 +21,7 @@ def test_defaults_are_the_paper_run():
     c = KMCConfig()
     assert (c.charges, c.populations, c.n_dimers, c.t_end_yr) == ((0.9, 1.0, 1.1), 56, 500, 98.0)
     assert c.relative_velocity == "oc07_intermediate" and c.backend == "dem"
+    assert c.collision_mode == "fast"  # the paper's physics (README "Collision modes")
     assert c.gas == ph.kinetics.GasParams() and c.contact == ph.ContactParams()
     assert len(c.output_times_yr) == 20 and c.output_times_yr[-1] == pytest.approx(98.0)
 

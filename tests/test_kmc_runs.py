@@ -41,7 +41,9 @@ def test_dem_population_end_to_end(tmp_path):
     """(f) A short population with the paper's parameters (Table 1) and the DEM core."""
     base = ph.load_config(ROOT / "config" / "test.yaml")
     cfg = dataclasses.replace(base, n_dimers=20, t_end_yr=1.5, output_times_yr=3)
-    assert cfg.gas == ph.kinetics.GasParams() and cfg.contact == ph.ContactParams()
+    # Table 1 throughout; the config's only change is the validated step-size rule
+    assert cfg.gas == ph.kinetics.GasParams() and cfg.collision_mode == "fast"
+    assert dataclasses.replace(cfg.contact, dt_normal_speed=False) == ph.ContactParams()
     out = tmp_path / "pop~0.h5"
     pop = ph.evolve(cfg, 1.0, 1, out)
     rec = ph.read_population(out)

@@ -87,10 +87,12 @@ properties:
         description: Duplicate the population when N_A <= N_A,init / 2 (Liffman 1992).
       collision_mode:
         enum: [paper, fast]
-        default: paper
+        default: fast
         description: >
-          Mode of the collision core: `paper` (resolved DEM throughout with freezing, the
-          paper's method) or `fast` (rigid-body phases before and after contact).
+          Mode of the collision core: `fast` (adaptive rigid-body phases where the paper's
+          freezing has the agglomerates rigid, the resolved DEM elsewhere; statistically
+          equivalent to `paper`, see the README) or `paper` (the paper's method: resolved DEM
+          with freezing).
       checkpoint_every_collisions:
         type: integer
         minimum: 0
