@@ -1,8 +1,8 @@
 # Default laptop run (`make reproduce` or `snakemake --cores 2`): all three charges of the
 # paper, 14 populations of 50 dimers each, evolved to 10 yr with the fast collision mode
 # (same outcome statistics as the paper's method, README "Collision modes"; set
-# `collision_mode: paper` and drop `dt_normal_speed` for the paper's method itself): about
-# ten minutes on 2 cores (measured; see the README).  It shows the
+# `collision_mode: paper` for the paper's method itself): about 13 minutes on 2 cores
+# (measured; see the README).  It shows the
 # early growth of the mean size and of the size distribution, the collision statistics and
 # the whole analysis chain; it is far too short and too small to reach the stationary state
 # (the paper's t* = 25-100 yr) or to resolve the exponential tail well, so its Table 2 is
@@ -19,8 +19,6 @@ kmc:
   relative_velocity: oc07_intermediate
   backend: dem
   collision_mode: fast     # statistically equivalent to `paper` (README "Collision modes")
-  contact:
-    dt_normal_speed: true  # dt from the normal speed of candidate pairs (validated the same way)
   checkpoint_every_collisions: 200
   checkpoint_every_seconds: 120.0
 analysis:

@@ -14,8 +14,6 @@ kmc:
   relative_velocity: oc07_intermediate
   backend: dem
   collision_mode: fast     # statistically equivalent to `paper` (README "Collision modes")
-  contact:
-    dt_normal_speed: true  # dt from the normal speed of candidate pairs (validated the same way)
   checkpoint_every_collisions: 20
   checkpoint_every_seconds: 60.0
 analysis:

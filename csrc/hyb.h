@@ -59,8 +59,9 @@ typedef struct {
     double freeze_gap_factor;        /* freeze again only above factor * switch_gap */
     double ode_eps_rel, ode_eps_abs; /* error control of the adaptive rigid-body integrator */
     double multipole_distance_factor;/* multipoles between rigid bodies beyond this x rho_max */
-    int fast_paper_thaw;             /* fast mode also thaws within freeze_distance_factor x
-                                        rho_max and refreezes only beyond it (paper's window) */
+    int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
+                                        freeze_distance_factor x rho_max and refreezes only
+                                        beyond it (the paper's window); 0: switch gap only */
     /* paper-mode freezing (physics.md section 6) */
     int freezing;                    /* 1: freeze quiescent, distant agglomerates (paper) */
     double freeze_distance_factor;   /* freeze beyond, unfreeze within, this x rho_max */

@@ -76,6 +76,8 @@ ffibuilder.set_source(
 )
 
 if __name__ == "__main__":
-    # Rebuild in place (objects under build/, the extension beside this file).
-    cmd = [sys.executable, "setup.py", "-q", "build_ext", "--inplace"]
+    # Rebuild in place (objects under build/, the extension beside this file).  --force:
+    # build_ext does not track header dependencies or the build-hash define, and the
+    # Makefile calls this only when a source changed anyway.
+    cmd = [sys.executable, "setup.py", "-q", "build_ext", "--inplace", "--force"]
     subprocess.run(cmd, cwd=ROOT, check=True)

@@ -41,9 +41,8 @@ def test_dem_population_end_to_end(tmp_path):
     """(f) A short population with the paper's parameters (Table 1) and the DEM core."""
     base = ph.load_config(ROOT / "config" / "test.yaml")
     cfg = dataclasses.replace(base, n_dimers=20, t_end_yr=1.5, output_times_yr=3)
-    # Table 1 throughout; the config's only change is the validated step-size rule
-    assert cfg.gas == ph.kinetics.GasParams() and cfg.collision_mode == "fast"
-    assert dataclasses.replace(cfg.contact, dt_normal_speed=False) == ph.ContactParams()
+    assert cfg.gas == ph.kinetics.GasParams() and cfg.contact == ph.ContactParams()
+    assert cfg.collision_mode == "fast"
     out = tmp_path / "pop~0.h5"
     pop = ph.evolve(cfg, 1.0, 1, out)
     rec = ph.read_population(out)
@@ -130,6 +129,7 @@ def test_killed_run_resumes_identically(tmp_path):
         "kmc:\n  seed: 3\n  charges: [1.0]\n  populations: 1\n  n_dimers: 16\n"
         "  t_end_yr: 4.0\n  output_times_yr: 4\n  backend: dem\n"
         "  checkpoint_every_collisions: 2\n  checkpoint_every_seconds: 0\n"
+        "  collision_mode: paper\n"  # long enough a run to be killed twice
     )
     ref = tmp_path / "ref" / "pop~0.h5"
     ph.evolve(ph.load_config(cfg), 1.0, 0, ref)
