@@ -17,11 +17,6 @@ def test_head_on_impacts_do_not_depend_on_the_rule(g: float) -> None:
     assert np.array_equal(a.trace.to_numpy(), b.trace.to_numpy())
 
 
-def t_c(p: ph.ContactParams, g: float) -> float:
-    """Contact-time law of physics.md section 2 [tau]."""
-    return p.contact_time_coeff * g ** (-p.contact_time_exponent)
-
-
 def spinning_dimer(omega: float, q: float = 1.0) -> ph.Agglomerate:
     """A +q/-q dimer along x rotating rigidly about z at ``omega`` [1/tau]."""
     d = ph.dimer(q)
@@ -38,7 +33,7 @@ def test_rigid_rotation_shortens_dt_only_with_the_relative_speed() -> None:
     p_n = ph.ContactParams(d_init_factor=50.0, dt_normal_speed=True)
     nor = ph.collide(spinning_dimer(omega), other, 1.0, params=p_n, **kw)
     # |v_ij| of the touching pair is omega x its length (~1 d): t_c(omega) / n_c
-    expected = t_c(p, omega * (1.0 - ph.static_overlap(1.0))) / 50.0
+    expected = p.contact_time(omega * (1.0 - ph.static_overlap(1.0))) / 50.0
     assert expected < 0.5 * p.dt_max
     assert np.allclose(rel.trace.dt.iloc[1:], expected, rtol=2e-2)
     # the normal speed is only the dimer's small centrifugal oscillation
@@ -73,7 +68,7 @@ def test_oblique_impact_gets_n_c_steps_at_its_normal_speed(g: float) -> None:
     # dt in contact is set by the normal speed: t_c(g_n) / n_c at the first touching step
     tr = res.trace
     first = tr.index[tr.n_touching > 0][0]
-    assert tr.dt[first] == pytest.approx(t_c(ph.ContactParams(), g_n) / 50.0, rel=2e-2)
+    assert tr.dt[first] == pytest.approx(ph.ContactParams().contact_time(g_n) / 50.0, rel=2e-2)
     # both rules converge to the same restitution as n_c grows (n_c = 800: the limit)
     limit = [oblique(g, dt_normal_speed=r, steps_per_contact=800.0)[0] for r in (False, True)]
     assert limit[0] == pytest.approx(limit[1], abs=2e-5)
