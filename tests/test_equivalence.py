@@ -59,6 +59,9 @@ def test_subsets_and_small_samples() -> None:
     assert c.contact_agreement("a", "b") == 0.5
     t = c.tests("a", "b", "contact")
     assert t["collisions"] == 1 and np.isnan(t["energy_dissipated_ks_p"])
+    c.add("a", [3], 0.5, 0.1, 10, touched=True)
+    c.add("b", [3], 0.7, 0.1, 10, touched=True)
+    assert set(c.tests("a", "b", "contact")) == set(t)  # same keys, NaN or not
     with pytest.raises(ValueError, match="which"):
         c.subset("a", "b", "hits")
 
