@@ -194,6 +194,11 @@ static void trace_row(const hyb_ws *w, const hyb_params *p, const hyb_setup *s,
     }
     row[12] = touching;
     row[13] = dt;
+    if (s->trace_pos) { /* positions of this row, written into the caller's buffer */
+        double *x = s->trace_pos + (size_t)out->n_trace * 3 * (size_t)n;
+        for (int k = 0; k < n; k++)
+            for (int c = 0; c < 3; c++) x[3 * k + c] = w->u[c * n + k];
+    }
     out->n_trace++;
 }
 

@@ -100,6 +100,10 @@ typedef struct {
     int trace_every;           /* record a trace row every this many steps (0: no trace) */
     int trace_capacity;        /* rows available in trace */
     double *trace;             /* trace_capacity * HYB_TRACE_COLS doubles, or NULL */
+    double *trace_pos;         /* NULL, or trace_capacity * (n_a + n_b) * 3 doubles: the
+                                  particle positions (CoM frame, particles of a then b) at
+                                  each trace row; rows of rigid phases (fast mode) are not
+                                  recorded */
 } hyb_setup;
 
 /* Trace columns: t, E_trans, E_rot, E_hertz, E_spring, E_coulomb, P (3), L (3),

@@ -57,11 +57,15 @@ class CollisionResult:
         ``momentum_*`` and ``angular_momentum_*`` (3-vectors), ``mode``.
     trace : pandas.DataFrame or None
         Energies and momenta every ``trace_every`` steps, if requested.
+    trace_positions : ndarray (rows, n_a + n_b, 3) or None
+        Particle positions [d] (collision CoM frame, particles of a then b) at the rows of
+        ``trace``, if requested; rows of the rigid phases of fast mode are not recorded.
     """
 
     fragments: list[Agglomerate]
     stats: dict[str, Any]
     trace: pd.DataFrame | None = field(default=None, repr=False)
+    trace_positions: np.ndarray | None = field(default=None, repr=False)
 
 
 def _rotations(rotations: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -95,6 +99,8 @@ def collide(
     mode: str = "paper",
     trace_every: int = 0,
     max_steps: int = 0,
+    trace_positions: bool = False,
+    trace_capacity: int = 100_000,
 ) -> CollisionResult:
     """Simulate one collision of ``a`` and ``b`` with the resolved DEM (physics.md section 7).
 
@@ -116,6 +122,11 @@ def collide(
         "paper": the paper's resolved DEM throughout.
     trace_every, max_steps : int
         Record energies and momenta every this many steps; stop after this many steps.
+    trace_positions : bool
+        Also record the particle positions at every trace row (for pictures of the
+        collision, :mod:`pyhybrid.render`); needs ``trace_every`` > 0.
+    trace_capacity : int
+        Trace rows kept at most (later rows are dropped).
 
     Raises
     ------
@@ -135,9 +146,14 @@ def collide(
     v = float(v)
     if not math.isfinite(v) or v < 0:
         raise ValueError(f"v must be finite and >= 0, got {v!r}")
-    for name, val in (("trace_every", trace_every), ("max_steps", max_steps)):
+    for name, val in (("trace_every", trace_every), ("max_steps", max_steps),
+                      ("trace_capacity", trace_capacity)):  # fmt: skip
         if not isinstance(val, (int, np.integer)) or val < 0:
             raise ValueError(f"{name} must be a non-negative integer, got {val!r}")
+    if trace_every > 0 and trace_capacity < 1:
+        raise ValueError(f"trace_capacity must be >= 1 with a trace, got {trace_capacity!r}")
+    if trace_positions and trace_every == 0:
+        raise ValueError("trace_positions needs trace_every > 0 (the rows it records)")
     if impact_parameter is None:
         if rng is None:
             impact_parameter = 0.0
@@ -168,6 +184,8 @@ def collide(
         mode=mode,
         max_steps=max_steps,
         trace_every=trace_every,
+        trace_capacity=int(trace_capacity),
+        trace_positions=bool(trace_positions),
     )
     wall = time.perf_counter() - t0
 
@@ -203,4 +221,4 @@ def collide(
         mode=mode,
     )
     trace = pd.DataFrame(raw.trace, columns=core.TRACE_COLUMNS) if trace_every else None
-    return CollisionResult(fragments, stats, trace)
+    return CollisionResult(fragments, stats, trace, raw.trace_positions)

@@ -208,6 +208,7 @@ class RawResult:
     springs: Array
     stats: dict[str, Any]
     trace: Array
+    trace_positions: Array | None = None
 
 
 def collide_raw(
@@ -223,8 +224,11 @@ def collide_raw(
     max_steps: int = 0,
     trace_every: int = 0,
     trace_capacity: int = 100_000,
+    trace_positions: bool = False,
 ) -> RawResult:
-    """Call hyb_collide on two bodies (physics.md section 7)."""
+    """Call hyb_collide on two bodies (physics.md section 7).  With ``trace_positions``
+    (and ``trace_every`` > 0) the particle positions of every trace row are kept as well
+    (``trace_capacity`` x n x 3 doubles, allocated here once)."""
     n = a.pos.shape[0] + b.pos.shape[0]
     bodies = []
     for s in (a, b):
@@ -253,6 +257,8 @@ def collide_raw(
     setup.trace_every = int(trace_every)
     setup.trace_capacity = trace.shape[0]
     setup.trace = _dbuf(trace) if trace_every > 0 else ffi.NULL
+    xtrace = np.zeros((trace.shape[0], n, 3)) if trace_positions and trace_every > 0 else None
+    setup.trace_pos = _dbuf(xtrace) if xtrace is not None else ffi.NULL
     cap = 6 * n + 64  # equal spheres with small overlaps touch at most 12 neighbours each
     pos, vel, omega = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     label = np.empty(n, np.int32)
@@ -299,4 +305,5 @@ def collide_raw(
         springs[:nc].copy(),
         stats,
         trace[: out.n_trace].copy(),
+        xtrace[: out.n_trace].copy() if xtrace is not None else None,
     )
