@@ -277,7 +277,8 @@ def _charges(value: Any, path: str) -> tuple[float, ...]:
 def _output_times(value: Any, path: str, t_end: float) -> tuple[float, ...]:
     if isinstance(value, int) and not isinstance(value, bool):
         n = _int(value, path, 1)
-        return tuple(t_end * k / n for k in range(1, n + 1))
+        # the last is t_end itself: t_end * n / n may round above it and never be recorded
+        return tuple(t_end * k / n if k < n else t_end for k in range(1, n + 1))
     if not isinstance(value, list) or not value:
         raise _fail(path, "a count >= 1 or a non-empty list of times in years", value)
     out = tuple(_number(t, f"{path}[{k}]", low=0.0) for k, t in enumerate(value))

@@ -28,7 +28,11 @@ its unit in the attribute ``units``, and times are given in tau and in years, 1 
     the class computed from the sizes (``unknown`` where it needs the flag).
 ``/snapshots``
     ``times_yr``, ``times_tau`` and the size lists at the configured output times, flattened
-    as ``sizes`` + ``offsets`` (population order), ``n_particles`` at each time.
+    as ``sizes`` + ``offsets`` (population order), ``n_particles`` at each time.  Since
+    format version 3 also the structure of every agglomerate of every snapshot, aligned with
+    ``sizes``: ``structure_gyration_radius`` [d], ``structure_filling_factor``,
+    ``structure_coordination_number`` and ``structure_binding_energy`` [m d^2/tau^2]
+    (:data:`pyhybrid.structure.SNAPSHOT_COLUMNS`).
 ``/final`` (results) or ``/state`` (checkpoints)
     The full state of every agglomerate: ``positions``, ``velocities``,
     ``angular_velocities`` (CoM frame of each agglomerate), ``signs``, flattened over
@@ -58,6 +62,7 @@ from numpy.typing import NDArray
 from .agglomerate import SPRING_LEN, Agglomerate
 from .outcomes import CLASSES, CODES, TOUCH_UNKNOWN, class_counts, classify_events
 from .params import YEAR_TAU
+from .structure import SNAPSHOT_COLUMNS
 
 __all__ = [
     "EVENT_COLUMNS",
@@ -74,7 +79,8 @@ __all__ = [
 
 FORMAT = "pyhybrid-population"
 #: 2: event columns ``touched`` and ``outcome_class``, outcome class counts at the root.
-FORMAT_VERSION = 2
+#: 3: the structure of every agglomerate at the output times (``/snapshots/structure_*``).
+FORMAT_VERSION = 3
 UNITS_NOTE = (
     "natural units: length d (particle diameter), mass m (particle mass), charge q_ref, "
     "time tau = sqrt(m d^3/q_ref^2) = 2.38e-3 s; velocity d/tau; energy m d^2/tau^2; "
@@ -275,8 +281,12 @@ def read_events(group: h5py.Group) -> tuple[dict[str, NDArray[Any]], IntArray, I
 
 
 def write_snapshots(group: h5py.Group, times_tau: Sequence[float],
-                    sizes: Sequence[NDArray[np.int64]]) -> None:  # fmt: skip
-    """Store the size lists at the output times (population order)."""
+                    sizes: Sequence[NDArray[np.int64]],
+                    structure: Sequence[Mapping[str, NDArray[np.float64]]] | None = None,
+                    ) -> None:  # fmt: skip
+    """Store the size lists at the output times (population order) and, if given, the
+    structure of their agglomerates (one mapping of :data:`SNAPSHOT_COLUMNS` per time, each
+    array as long as that time's size list)."""
     t = np.asarray(times_tau, np.float64)
     _dataset(group, "times_tau", t, "tau", "output time")
     _dataset(group, "times_yr", t / YEAR_TAU, "yr", "output time")
@@ -286,6 +296,16 @@ def write_snapshots(group: h5py.Group, times_tau: Sequence[float],
     _dataset(group, "sizes", flat, "particles", "agglomerate sizes after the last event before "
              "the output time (state after it, including topping up)")  # fmt: skip
     _dataset(group, "n_particles", [int(np.sum(s)) for s in sizes], "particles", "N", "i8")
+    if structure is None:
+        return
+    if len(structure) != len(sizes):
+        raise ValueError(f"{len(sizes)} snapshots but {len(structure)} structure records")
+    for name, (units, desc) in SNAPSHOT_COLUMNS.items():
+        parts = [np.asarray(rec[name], np.float64) for rec in structure]
+        if any(p.shape != (len(z),) for p, z in zip(parts, sizes, strict=True)):
+            raise ValueError(f"structure column {name!r} does not match the size lists")
+        _dataset(group, f"structure_{name}", np.concatenate(parts) if parts else np.zeros(0),
+                 units, desc + " (aligned with sizes)")  # fmt: skip
 
 
 def read_snapshots(group: h5py.Group) -> tuple[NDArray[np.float64], list[IntArray]]:
@@ -293,6 +313,17 @@ def read_snapshots(group: h5py.Group) -> tuple[NDArray[np.float64], list[IntArra
     t = group["times_tau"][()]
     off, flat = group["offsets"][()], group["sizes"][()]
     return t, [flat[off[k] : off[k + 1]].copy() for k in range(t.shape[0])]
+
+
+def read_snapshot_structure(group: h5py.Group) -> list[dict[str, NDArray[np.float64]]] | None:
+    """The structure records of :func:`write_snapshots` (one mapping per output time), or
+    None if the group holds none (format version < 3)."""
+    if not all(f"structure_{name}" in group for name in SNAPSHOT_COLUMNS):
+        return None
+    off = group["offsets"][()]
+    cols = {name: group[f"structure_{name}"][()] for name in SNAPSHOT_COLUMNS}
+    return [{name: c[off[k] : off[k + 1]].copy() for name, c in cols.items()}
+            for k in range(off.shape[0] - 1)]  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------
@@ -320,6 +351,10 @@ class PopulationRecord:
         Output times [yr].
     snapshots : list of ndarray
         Size lists at the output times (population order).
+    snapshot_structure : list of pandas.DataFrame or None
+        At every output time one row per agglomerate (population order): ``size``
+        [particles] and the :data:`~pyhybrid.structure.SNAPSHOT_COLUMNS`; None for files of
+        format version < 3.
     """
 
     path: Path
@@ -330,6 +365,7 @@ class PopulationRecord:
     snapshots: list[IntArray]
     _outcome_flat: IntArray = field(repr=False)
     _outcome_offsets: IntArray = field(repr=False)
+    snapshot_structure: list[pd.DataFrame] | None = field(default=None, repr=False)
 
     @property
     def config(self) -> dict[str, Any]:
@@ -416,10 +452,13 @@ def read_population(path: str | Path) -> PopulationRecord:
         attrs = {k: attr_value(v) for k, v in f.attrs.items()}
         cols, flat, off = read_events(f["events"])
         times, sizes = read_snapshots(f["snapshots"])
+        structure = read_snapshot_structure(f["snapshots"])
         initial = f["initial_sizes"][()]
     df = pd.DataFrame(cols)
     df["outcome_sizes"] = [flat[off[k] : off[k + 1]] for k in range(df.shape[0])]
     codes = sorted(CLASSES)
     df["outcome"] = pd.Categorical.from_codes(
         np.searchsorted(codes, df["outcome_class"].to_numpy(np.int64)), [CLASSES[c] for c in codes])
-    return PopulationRecord(p, attrs, df, initial, times / YEAR_TAU, sizes, flat, off)
+    tables = None if structure is None else [
+        pd.DataFrame({"size": z, **rec}) for z, rec in zip(sizes, structure, strict=True)]
+    return PopulationRecord(p, attrs, df, initial, times / YEAR_TAU, sizes, flat, off, tables)

@@ -66,6 +66,7 @@ from .kinetics import (
 )
 from .outcomes import CLASSES, class_counts, classify, format_counts, touched_flag
 from .params import YEAR_TAU, ContactParams
+from .structure import SNAPSHOT_COLUMNS, snapshot_columns
 
 __all__ = [
     "YEAR_TAU",
@@ -461,6 +462,9 @@ class Population:
     volume : float, V [d^3]
     events : EventLog
     snapshots : list of (time [tau], sizes) pairs recorded so far
+    snapshot_structure : list of dict
+        The structure of the agglomerates at each snapshot
+        (:func:`pyhybrid.structure.snapshot_columns`, population order)
     initial_sizes : int array
     """
 
@@ -493,6 +497,7 @@ class Population:
         self.time = 0.0
         self.events = EventLog()
         self.snapshots: list[tuple[float, IntArray]] = []
+        self.snapshot_structure: list[dict[str, FloatArray]] = []
         self.n_top_ups = 0
         self.gamma_zero_time: float | None = None
         self._props = (
@@ -660,11 +665,15 @@ class Population:
     def _record_snapshots(self, until: float, inclusive: bool) -> None:
         """Record the current sizes at every pending output time < until (<= if inclusive)."""
         k = len(self.snapshots)
+        structure = None  # the same state for every pending output time: computed once
         while k < self.output_times_tau.shape[0]:
             t = float(self.output_times_tau[k])
             if t > until or (t == until and not inclusive):
                 break
             self.snapshots.append((t, self.sizes))
+            if structure is None:
+                structure = snapshot_columns(self.agglomerates)
+            self.snapshot_structure.append(structure)
             k += 1
 
     # -- one event -------------------------------------------------------------------------
@@ -770,7 +779,7 @@ class Population:
         hio.write_state(f.create_group("state"), self.agglomerates)
         self.events.write(f.create_group("events"))
         hio.write_snapshots(f.create_group("snapshots"), [t for t, _ in self.snapshots],
-                            [s for _, s in self.snapshots])  # fmt: skip
+                            [s for _, s in self.snapshots], self.snapshot_structure)  # fmt: skip
         f.create_dataset("initial_sizes", data=self.initial_sizes)
         g = f.create_group("kmc")
         n = self.n_agglomerates
@@ -808,6 +817,11 @@ class Population:
         self.events = EventLog.read(f["events"])
         times, sizes = hio.read_snapshots(f["snapshots"])
         self.snapshots = [(float(t), s) for t, s in zip(times, sizes, strict=True)]
+        structure = hio.read_snapshot_structure(f["snapshots"])
+        if structure is None:  # a checkpoint of format version < 3: not recorded
+            structure = [{name: np.full(len(z), math.nan) for name in SNAPSHOT_COLUMNS}
+                         for z in sizes]  # fmt: skip
+        self.snapshot_structure = structure
         self.n_top_ups = int(g.attrs["n_top_ups"])
         gz = float(g.attrs["gamma_zero_time"])
         self.gamma_zero_time = None if math.isnan(gz) else gz
@@ -872,7 +886,7 @@ def _write_result(path: Path, pop: Population, prov: dict[str, Any], wall: float
         f.create_dataset("initial_sizes", data=pop.initial_sizes).attrs["units"] = "particles"
         pop.events.write(f.create_group("events"))
         hio.write_snapshots(f.create_group("snapshots"), [t for t, _ in pop.snapshots],
-                            [s for _, s in pop.snapshots])  # fmt: skip
+                            [s for _, s in pop.snapshots], pop.snapshot_structure)  # fmt: skip
         hio.write_state(f.create_group("final"), pop.agglomerates)
 
 

@@ -40,6 +40,8 @@ def test_round_trip_and_frozen():
 def test_output_time_count():
     c = parse_config({"t_end_yr": 10, "output_times_yr": 4})
     assert c.output_times_yr == (2.5, 5.0, 7.5, 10.0)
+    # the last output time is t_end exactly (0.05 * 3 / 3 rounds above 0.05)
+    assert parse_config({"t_end_yr": 0.05, "output_times_yr": 3}).output_times_yr[-1] == 0.05
 
 
 def test_shipped_test_config_is_valid():

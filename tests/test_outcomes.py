@@ -249,7 +249,7 @@ def test_classes_in_the_population_file(tmp_path):
     counts = oc.class_counts(backend.expected)
     assert rec.outcome_counts() == counts
     assert {k: rec.attrs[f"n_{k}"] for k in counts} == counts
-    assert rec.attrs["format_version"] == 2
+    assert rec.attrs["format_version"] >= 2
     with h5py.File(out, "r") as f:
         assert f["events/outcome_class"].dtype == np.int8
         names = f["events/outcome_class"].attrs["classes"]
@@ -319,6 +319,6 @@ def test_a_newer_format_is_refused(tmp_path):
     out = tmp_path / "pop~0.h5"
     ph.evolve(cfg, 1.0, 0, out, backend=ClassBackend(), kernel=_kernel(cfg))
     with h5py.File(out, "r+") as f:
-        f.attrs["format_version"] = 3
-    with pytest.raises(ValueError, match="format version 3"):
+        f.attrs["format_version"] = 99
+    with pytest.raises(ValueError, match="format version 99"):
         ph.read_population(out)

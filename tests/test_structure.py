@@ -1,4 +1,4 @@
-"""Structure of agglomerates (pyhybrid.analysis.structure) against hand-built agglomerates
+"""Structure of agglomerates (pyhybrid.structure) against hand-built agglomerates
 whose values are known in closed form: a monomer, lines, a regular tetrahedron and simple
 cubic lattice blocks."""
 
@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import math
 
+import h5py
 import numpy as np
 import pytest
 
 import pyhybrid as ph
-from pyhybrid.analysis import structure as st
+from pyhybrid import structure as st
 
 R2 = 3.0 / 20.0  # (3/5) R^2 with R = 1/2: each sphere's own share of r_g^2
 
@@ -169,3 +170,54 @@ def test_bad_input():
         st.coordination_number(line(3), [[0, 3]])
     with pytest.raises(ValueError, match="distinct"):
         st.fractal_dimension([2, 4], [1.0, 1.0])
+
+
+# --------------------------------------------------------------------------------------------
+# the structure stored with every snapshot of a population file (format version 3)
+# --------------------------------------------------------------------------------------------
+
+
+def _population(tmp_path, q: float = 1.0):
+    cfg = ph.KMCConfig(backend="merge", kernel="constant", constant_kernel=2000.0, n_dimers=10,
+                       t_end_yr=0.05, charges=[q], populations=1, output_times_yr=[0.0, 0.05],
+                       seed=5, checkpoint_every_collisions=0,
+                       checkpoint_every_seconds=0)  # fmt: skip
+    out = tmp_path / "pop~0.h5"
+    ph.evolve(cfg, q, 0, out)
+    return ph.read_population(out)
+
+
+def test_snapshot_structure_of_the_initial_dimers(tmp_path):
+    """At t = 0 every agglomerate is a dimer of a +q and a -q sphere at the centre distance
+    d - xi_eq (physics.md section 2)."""
+    q = 1.1
+    rec = _population(tmp_path, q)
+    first = rec.snapshot_structure[0]
+    assert first["size"].tolist() == [2] * 10
+    r = 1.0 - ph.static_overlap(q)
+    rg = math.sqrt((r / 2) ** 2 + 0.15)
+    assert np.allclose(first["gyration_radius"], rg, rtol=1e-12)
+    assert np.allclose(first["filling_factor"], 2 / 8 / (math.sqrt(5 / 3) * rg) ** 3, rtol=1e-12)
+    assert np.allclose(first["coordination_number"], 1.0)
+    assert np.allclose(first["binding_energy"], q * q / r, rtol=1e-12)
+
+
+def test_last_snapshot_is_the_structure_of_the_final_state(tmp_path):
+    rec = _population(tmp_path)
+    last = rec.snapshot_structure[-1]
+    assert rec.snapshot_times_yr[-1] == rec.end_time_yr  # the output time t_end is recorded
+    assert last["size"].tolist() == rec.snapshots[-1].tolist()
+    want = st.structure_table(rec.final_state())
+    for name in st.SNAPSHOT_COLUMNS:
+        assert np.array_equal(last[name].to_numpy(), want[name].to_numpy()), name
+
+
+def test_files_without_snapshot_structure_are_read(tmp_path):
+    rec = _population(tmp_path)
+    with h5py.File(rec.path, "r+") as f:
+        for name in st.SNAPSHOT_COLUMNS:
+            del f[f"snapshots/structure_{name}"]
+        f.attrs["format_version"] = 2
+    old = ph.read_population(rec.path)
+    assert old.snapshot_structure is None
+    assert [s.tolist() for s in old.snapshots] == [s.tolist() for s in rec.snapshots]
