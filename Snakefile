@@ -1,6 +1,7 @@
 # pyhybrid workflow: ensembles of populations over charges, their combination at common
 # times, the fits, Figures 1-6 and Table 2 of the paper (physics spec, section 9), and the
-# comparison with the paper's published numbers.
+# comparison with the paper's published numbers, the outcome maps (collision outcome kernel)
+# and the structure of the grown agglomerates.
 #
 #   snakemake --cores 2                                   # default laptop run
 #   snakemake --configfile config/paper.yaml --workflow-profile profiles/slurm   # cluster
@@ -50,6 +51,8 @@ include: "analysis/rules/velocity_map.smk"
 include: "analysis/rules/figures.smk"
 include: "analysis/rules/table2.smk"
 include: "analysis/rules/paper_comparison.smk"
+include: "analysis/rules/outcomes.smk"
+include: "analysis/rules/structure.smk"
 
 
 rule all:

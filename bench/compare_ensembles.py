@@ -1,87 +1,394 @@
-"""Compare two ensembles of populations, e.g. the same config run in fast and in paper
-collision mode (not a test; README "Collision modes").
+"""Population-level equivalence of collision-mode variants (not a test; README "Collision
+modes", issue "a paper-parameter population in under 30 minutes").
 
-For every charge present in both results directories, the mean agglomerate size <M> of each
-population at the given times (per-population size lists, physics.md section 9) is compared
-between the two ensembles with the two-sample Kolmogorov-Smirnov and Mann-Whitney tests;
-populations are independent, so these are exact two-sample comparisons.
+One protocol for every variant of the collision core: run the same populations (same
+config, same seeds, so population i of every variant starts from the same dimers and draws
+the same first random numbers) in paper mode and in each variant, then compare the
+ensembles observable by observable with the populations as the independent samples:
 
-    snakemake --cores 2                                        # results/ (config default)
-    snakemake --cores 2 --configfile other.yaml                # e.g. results_paper/
-    python bench/compare_ensembles.py results results_paper --times 5 10
+- at each time t of ``--times`` (the latest is the run's end): the mean size <M>(t) and the
+  number of agglomerates N_A(t) of every population (state after its last event at or
+  before t, physics.md section 9), the KMC events up to t and the collisions in which the
+  bodies touched up to t;
+- the number of top-ups by the end and the time of the first top-up [yr] (populations
+  that topped up);
+- the size distribution at the end, pooled over the populations of a variant (the paper's
+  combined population): the Kolmogorov-Smirnov distance between the pooled distributions,
+  with a permutation p-value that permutes whole populations between the two ensembles (the
+  sizes within one population are not independent).
+
+For every scalar observable: Mann-Whitney and Kolmogorov-Smirnov two-sample p-values, the
+difference of the means with a 95 % bootstrap interval (populations resampled with
+replacement, seeded) relative to paper mode, Hedges' g, and the smallest difference the
+ensembles could detect (two-sided 5 % test at 80 % power: 2.80 standard errors of the
+difference).  A variant *passes* when, after Holm's correction over all its tests, no
+p-value is below 0.05; its effect bound is the largest |relative difference| of <M>(t) and
+N_A(t) that their 95 % intervals still allow.  The per-population wall times of the same run
+give the speed ratio of each variant to paper mode (a loaded machine inflates both alike).
+
+    # run (resumable: finished populations are kept; a killed run continues) and compare
+    python bench/compare_ensembles.py study runs/eq --config config/config.yaml \\
+        --charges 1.0 --populations 32 --dimers 50 --t-end 5 --jobs 2 --json eq.json
+    # compare two existing results directories (q~{q}/pop~{i}.h5), e.g. two workflow runs
+    python bench/compare_ensembles.py compare results results_paper --times 5 10
+    python bench/compare_ensembles.py study runs/quick --quick       # a minute, for the tests
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
+import platform
 import sys
+import time
+import warnings
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy import stats
 
 import pyhybrid as ph
+from pyhybrid.workflow import charge_labels
+
+#: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "paper": ("paper", {}),
+    "fast": ("fast", {}),
+    "fast_normal_dt": ("fast", {"dt_normal_speed": True}),
+    "fast_gap": ("fast", {"fast_paper_thaw": False}),
+    "fast_gap_normal_dt": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True}),
+}
+REFERENCE = "paper"
+Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power
+ALPHA = 0.05
+N_BOOT = 2000
+N_PERM = 2000
+#: Observables whose 95 % intervals give a variant's effect bound (the population sizes).
+BOUND_OBSERVABLES = ("mean_size@", "n_agglomerates@")
 
 
-def mean_sizes(directory: Path, times: list[float]) -> dict[str, np.ndarray]:
-    """Charge directory name -> (populations, times) array of <M> [monomers]."""
-    out = {}
-    for qdir in sorted(directory.glob("q~*")):
-        rows = []
-        for f in sorted(qdir.glob("pop~*.h5")):
-            rec = ph.read_population(f)
-            rows.append([rec.sizes_at(t).mean() for t in times])
-        if rows:
-            out[qdir.name] = np.array(rows)
+# --------------------------------------------------------------------------------------------
+# running the ensembles
+# --------------------------------------------------------------------------------------------
+
+
+def variant_config(base: ph.KMCConfig, name: str) -> ph.KMCConfig:
+    """``base`` with the collision mode and contact overrides of variant ``name``."""
+    if name not in VARIANTS:
+        raise ValueError(f"unknown variant {name!r}; known: {sorted(VARIANTS)}")
+    mode, overrides = VARIANTS[name]
+    contact = dataclasses.replace(base.contact, **overrides)
+    return dataclasses.replace(base, collision_mode=mode, contact=contact)
+
+
+def _evolve_one(job: tuple[ph.KMCConfig, float, int, str]) -> tuple[str, float]:
+    cfg, q, i, out = job
+    t0 = time.perf_counter()
+    ph.evolve(cfg, q, i, out)
+    return out, time.perf_counter() - t0
+
+
+def run_ensembles(root: Path, base: ph.KMCConfig, variants: Sequence[str], jobs: int) -> None:
+    """Evolve ``base.populations`` populations per charge and variant into
+    ``root/<variant>/q~<q>/pop~<i>.h5``; existing result files are kept (a rerun only adds
+    the missing ones, and a killed population resumes from its checkpoint)."""
+    todo = []
+    for name in variants:
+        cfg = variant_config(base, name)
+        for label, q in charge_labels(cfg.charges).items():
+            d = root / name / f"q~{label}"
+            d.mkdir(parents=True, exist_ok=True)
+            for i in range(cfg.populations):
+                out = d / f"pop~{i}.h5"
+                if not out.exists():
+                    todo.append((cfg, q, i, str(out)))
+    # interleave the variants so that a partial run has populations of every one
+    todo.sort(key=lambda job: (job[2], job[1], list(VARIANTS).index(_variant_of(job[3]))))
+    print(f"{len(todo)} populations to run ({jobs} jobs)", flush=True)
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for k, (out, wall) in enumerate(pool.map(_evolve_one, todo), 1):
+            print(f"  [{k}/{len(todo)}] {out}: {wall:.1f} s (elapsed "
+                  f"{time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+
+
+def _variant_of(path: str) -> str:
+    return Path(path).parent.parent.name
+
+
+# --------------------------------------------------------------------------------------------
+# observables of one ensemble
+# --------------------------------------------------------------------------------------------
+
+
+def population_observables(rec: ph.PopulationRecord, times: Sequence[float]) -> dict[str, Any]:
+    """Scalar observables of one population at ``times`` [yr], its top-ups, its final sizes
+    and its wall time [s]."""
+    ev = rec.events
+    t_ev = ev["time_yr"].to_numpy()
+    touched = ev["touched"].to_numpy() == 1
+    out: dict[str, Any] = {}
+    for t in times:
+        s = rec.sizes_at(t)
+        n = int(np.searchsorted(t_ev, t, side="right"))
+        out[f"mean_size@{t:g}"] = float(s.mean())
+        out[f"n_agglomerates@{t:g}"] = float(s.size)
+        out[f"events@{t:g}"] = float(n)
+        out[f"contact_collisions@{t:g}"] = float(np.count_nonzero(touched[:n]))
+    tops = t_ev[ev["topped_up"].to_numpy() > 0]
+    out["top_ups"] = float(ev["topped_up"].sum())
+    out["first_top_up_yr"] = float(tops[0]) if tops.size else math.nan
+    out["final_sizes"] = rec.sizes_at(rec.end_time_yr)
+    out["wall_time_s"] = float(rec.attrs.get("wall_time_s", math.nan))
     return out
 
 
+def ensemble(directory: Path, times: Sequence[float] | None = None,
+             ) -> dict[str, tuple[list[dict[str, Any]], list[int], float]]:  # fmt: skip
+    """Charge directory name -> (observables of every population, their indices, end time
+    [yr]) for a results directory (``q~*/pop~*.h5``).  ``times`` default: quarters of the
+    common end time."""
+    out = {}
+    for qdir in sorted(directory.glob("q~*")):
+        recs = [ph.read_population(f) for f in sorted(qdir.glob("pop~*.h5"))]
+        if not recs:
+            continue
+        t_end = min(r.end_time_yr for r in recs)
+        ts = list(times) if times else [t_end * k / 4 for k in (1, 2, 3, 4)]
+        if max(ts) > t_end:
+            raise ValueError(f"{qdir}: times {ts} beyond the common end time {t_end:g} yr")
+        obs = [population_observables(r, ts) for r in recs]
+        idx = [int(r.attrs.get("population", -1)) for r in recs]
+        out[qdir.name] = (obs, idx, t_end)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# comparison
+# --------------------------------------------------------------------------------------------
+
+
+def _boot_diff(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[float, float]:
+    """95 % bootstrap interval of mean(y) - mean(x)."""
+    bx = x[rng.integers(0, x.size, (N_BOOT, x.size))].mean(axis=1)
+    by = y[rng.integers(0, y.size, (N_BOOT, y.size))].mean(axis=1)
+    lo, hi = np.percentile(by - bx, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def compare_scalar(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
+    """Two-sample comparison of a scalar observable, reference ``x`` against variant ``y``
+    (module docstring); NaNs are left out (e.g. populations that never topped up)."""
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    row: dict[str, float] = {"n_ref": x.size, "n_var": y.size}
+    if x.size < 2 or y.size < 2:
+        return {**row, "mw_p": math.nan, "ks_p": math.nan}
+    mx, my = float(x.mean()), float(y.mean())
+    sx, sy = float(x.std(ddof=1)), float(y.std(ddof=1))
+    se = math.sqrt(sx**2 / x.size + sy**2 / y.size)
+    pooled = math.sqrt(((x.size - 1) * sx**2 + (y.size - 1) * sy**2) / (x.size + y.size - 2))
+    corr = 1 - 3 / (4 * (x.size + y.size) - 9)  # Hedges' small-sample correction
+    same = bool(np.all(x == x[0]) and np.all(y == x[0]))
+    lo, hi = _boot_diff(x, y, rng)
+    scale = abs(mx) if mx != 0 else math.nan
+    row.update(
+        mean_ref=mx, mean_var=my, diff=my - mx, diff_lo=lo, diff_hi=hi,
+        rel_diff=(my - mx) / scale, rel_lo=lo / scale, rel_hi=hi / scale,
+        hedges_g=(my - mx) / pooled * corr if pooled > 0 else 0.0,
+        detectable_rel=Z_DETECT * se / scale,
+        mw_p=1.0 if same else float(stats.mannwhitneyu(x, y).pvalue),
+        ks_p=float(stats.ks_2samp(x, y).pvalue),
+    )  # fmt: skip
+    return row
+
+
+def _ks_distance(a: np.ndarray, b: np.ndarray) -> float:
+    return float(stats.ks_2samp(a, b).statistic)
+
+
+def compare_pooled_sizes(x: Sequence[np.ndarray], y: Sequence[np.ndarray],
+                         rng: np.random.Generator) -> dict[str, float]:  # fmt: skip
+    """KS distance of the pooled final size distributions, with a permutation p-value over
+    whole populations (module docstring)."""
+    both = list(x) + list(y)
+    d0 = _ks_distance(np.concatenate(x), np.concatenate(y))
+    hits = 0
+    for _ in range(N_PERM):
+        perm = rng.permutation(len(both))
+        px = np.concatenate([both[k] for k in perm[: len(x)]])
+        py = np.concatenate([both[k] for k in perm[len(x) :]])
+        hits += _ks_distance(px, py) >= d0 - 1e-12
+    pooled_x, pooled_y = np.concatenate(x), np.concatenate(y)
+    return {"ks_distance": d0, "perm_p": (hits + 1) / (N_PERM + 1),
+            "mean_ref": float(pooled_x.mean()), "mean_var": float(pooled_y.mean()),
+            "n_ref": float(pooled_x.size), "n_var": float(pooled_y.size)}  # fmt: skip
+
+
+def holm(pvalues: Sequence[float]) -> list[float]:
+    """Holm-adjusted p-values (NaN stays NaN)."""
+    p = np.asarray(pvalues, np.float64)
+    ok = np.flatnonzero(np.isfinite(p))
+    adj = np.full(p.shape, math.nan)
+    order = ok[np.argsort(p[ok])]
+    running = 0.0
+    for rank, k in enumerate(order):
+        running = max(running, min(1.0, (ok.size - rank) * p[k]))
+        adj[k] = running
+    return adj.tolist()
+
+
+def compare_ensembles(ref: dict[str, Any], var: dict[str, Any], seed: int = 1) -> dict[str, Any]:
+    """Every observable of every charge of ``var`` against ``ref`` (outputs of
+    :func:`ensemble`, matched by charge and population index), the verdict and the effect
+    bound."""
+    rng = np.random.default_rng(seed)
+    charges = {}
+    for q in sorted(set(ref) & set(var)):
+        (ox, ix, _), (oy, iy, _) = ref[q], var[q]
+        common = sorted(set(ix) & set(iy))
+        ox = [o for o, i in zip(ox, ix, strict=True) if i in common]
+        oy = [o for o, i in zip(oy, iy, strict=True) if i in common]
+        names = [k for k in ox[0] if k not in ("final_sizes", "wall_time_s")]
+        rows = {k: compare_scalar(np.array([o[k] for o in ox]), np.array([o[k] for o in oy]),
+                                  rng) for k in names}  # fmt: skip
+        rows["final_size_distribution"] = compare_pooled_sizes(
+            [o["final_sizes"] for o in ox], [o["final_sizes"] for o in oy], rng)
+        wx = np.array([o["wall_time_s"] for o in ox])
+        wy = np.array([o["wall_time_s"] for o in oy])
+        charges[q] = {"populations": len(common), "observables": rows,
+                      "wall_ratio_ref_over_var": float(np.sum(wx) / np.sum(wy))}  # fmt: skip
+    tests = [(q, k, p) for q, c in charges.items() for k, r in c["observables"].items()
+             for p in (r.get("mw_p", math.nan), r.get("ks_p", math.nan),
+                       r.get("perm_p", math.nan)) if math.isfinite(p)]  # fmt: skip
+    adjusted = holm([p for _, _, p in tests])
+    worst = min(zip(adjusted, tests, strict=True), default=(math.nan, None), key=lambda t: t[0])
+    bound = max((max(abs(r["rel_lo"]), abs(r["rel_hi"])) for c in charges.values()
+                 for k, r in c["observables"].items() if k.startswith(BOUND_OBSERVABLES)
+                 and math.isfinite(r.get("rel_lo", math.nan))), default=math.nan)  # fmt: skip
+    return {"charges": charges, "n_tests": len(tests), "holm_min_p": worst[0],
+            "holm_min_test": list(worst[1][:2]) if worst[1] else None,
+            "passes": bool(not tests or worst[0] >= ALPHA), "effect_bound_rel": bound}
+
+
+# --------------------------------------------------------------------------------------------
+# output
+# --------------------------------------------------------------------------------------------
+
+
+def print_comparison(name: str, cmp: dict[str, Any]) -> None:
+    """One table per charge: observable, means, relative difference with its 95 % interval,
+    detectable difference, Hedges' g, p-values."""
+    print(f"\n== {name} vs {REFERENCE}: {'PASS' if cmp['passes'] else 'FAIL'} "
+          f"(Holm-adjusted smallest p = {cmp['holm_min_p']:.3g} of {cmp['n_tests']} tests, "
+          f"{cmp['holm_min_test']}; <M>, N_A differ by at most "
+          f"{cmp['effect_bound_rel']:.1%})")
+    for q, c in cmp["charges"].items():
+        print(f"-- {q}: {c['populations']} populations per ensemble; wall time "
+              f"{REFERENCE}/{name} = {c['wall_ratio_ref_over_var']:.2f}")  # fmt: skip
+        print(f"{'observable':28s} {'ref':>9s} {'variant':>9s} {'rel. diff [95 % CI]':>26s} "
+              f"{'detect.':>8s} {'g':>6s} {'MW p':>6s} {'KS p':>6s}")
+        for k, r in c["observables"].items():
+            if "ks_distance" in r:
+                print(f"{'final sizes (pooled)':28s} {r['mean_ref']:9.3f} {r['mean_var']:9.3f} "
+                      f"{'KS distance ' + format(r['ks_distance'], '.3f'):>26s} {'':8s} "
+                      f"{'':6s} {'perm':>6s} {r['perm_p']:6.3f}")  # fmt: skip
+                continue
+            if "mean_ref" not in r:
+                print(f"{k:28s} (fewer than two values)")
+                continue
+            ci = f"{r['rel_diff']:+.1%} [{r['rel_lo']:+.1%}, {r['rel_hi']:+.1%}]"
+            print(f"{k:28s} {r['mean_ref']:9.3f} {r['mean_var']:9.3f} {ci:>26s} "
+                  f"{r['detectable_rel']:8.1%} {r['hedges_g']:+6.2f} {r['mw_p']:6.3f} "
+                  f"{r['ks_p']:6.3f}")  # fmt: skip
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    ap.add_argument("a", type=Path, help="results directory of the first ensemble")
-    ap.add_argument("b", type=Path, help="results directory of the second ensemble")
-    ap.add_argument("--times", type=float, nargs="+", default=[5.0, 10.0], help="[yr]")
-    ap.add_argument("--json", help="write the results here")
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    st = sub.add_parser("study", help="run paper mode and the variants, then compare")
+    st.add_argument("root", type=Path, help="directory of the runs (<variant>/q~<q>/pop~<i>.h5)")
+    st.add_argument("--config", default="config/config.yaml", help="base config (kmc section)")
+    st.add_argument("--variants", nargs="+", default=[v for v in VARIANTS if v != REFERENCE],
+                    choices=[v for v in VARIANTS if v != REFERENCE])  # fmt: skip
+    st.add_argument("--charges", type=float, nargs="+", help="charge factors (default: config)")
+    st.add_argument("--populations", type=int, default=32, help="per variant and charge")
+    st.add_argument("--dimers", type=int, help="N_A,init (default: config)")
+    st.add_argument("--t-end", type=float, help="end time [yr] (default: config)")
+    st.add_argument("--times", type=float, nargs="+", help="comparison times [yr] (default: "
+                    "quarters of the end time)")  # fmt: skip
+    st.add_argument("--jobs", type=int, default=1, help="populations run in parallel")
+    st.add_argument("--no-run", action="store_true", help="compare what is there")
+    st.add_argument("--quick", action="store_true",
+                    help="4 populations of 12 dimers to 1 yr, variant fast (seconds)")
+    st.add_argument("--seed", type=int, default=1, help="bootstrap and permutation seed")
+    st.add_argument("--json", help="write the comparison here")
+    cp = sub.add_parser("compare", help="compare two results directories")
+    cp.add_argument("a", type=Path, help="reference results directory (q~*/pop~*.h5)")
+    cp.add_argument("b", type=Path, help="the other results directory")
+    cp.add_argument("--times", type=float, nargs="+", help="[yr] (default: quarters of the end)")
+    cp.add_argument("--seed", type=int, default=1)
+    cp.add_argument("--json", help="write the comparison here")
     args = ap.parse_args(argv)
-    for d in (args.a, args.b):
-        if not d.is_dir():
-            ap.error(f"{d} is not a directory")
-    ma, mb = mean_sizes(args.a, args.times), mean_sizes(args.b, args.times)
-    common = sorted(set(ma) & set(mb))
-    if not common:
-        ap.error(f"no charge directory (q~*) with populations in both {args.a} and {args.b}")
-    print(
-        f"{'charge':8s} {'t [yr]':>6s} {'pops':>9s} {'<M> ' + args.a.name:>18s} "
-        f"{'<M> ' + args.b.name:>18s} {'KS p':>7s} {'MW p':>7s}"
-    )
-    report = []
-    for q in common:
-        for k, t in enumerate(args.times):
-            x, y = ma[q][:, k], mb[q][:, k]
-            ks = float(stats.ks_2samp(x, y).pvalue)
-            mw = float(stats.mannwhitneyu(x, y).pvalue)
-            se = [float(v.std(ddof=1) / np.sqrt(v.size)) for v in (x, y)]
-            report.append(
-                {
-                    "charge": q,
-                    "t_yr": t,
-                    "n": [x.size, y.size],
-                    "mean": [x.mean(), y.mean()],
-                    "se": se,
-                    "ks_p": ks,
-                    "mw_p": mw,
-                }  # fmt: skip
-            )
-            print(
-                f"{q:8s} {t:6.1f} {x.size:4d}/{y.size:<4d} {x.mean():10.3f} +- {se[0]:5.3f} "
-                f"{y.mean():10.3f} +- {se[1]:5.3f} {ks:7.3f} {mw:7.3f}"
-            )
+    warnings.filterwarnings("ignore", message="ks_2samp: Exact calculation unsuccessful")
+
+    if args.command == "compare":
+        for d in (args.a, args.b):
+            if not d.is_dir():
+                ap.error(f"{d} is not a directory")
+        ref, var = ensemble(args.a, args.times), ensemble(args.b, args.times)
+        if not set(ref) & set(var):
+            ap.error(f"no charge directory (q~*) with populations in both {args.a} and {args.b}")
+        results = {args.b.name: compare_ensembles(ref, var, args.seed)}
+        print_comparison(args.b.name, results[args.b.name])
+    else:
+        base = ph.load_config(args.config)
+        over: dict[str, Any] = {"populations": args.populations}
+        if args.quick:
+            over.update(n_dimers=12, t_end_yr=1.0, populations=4, output_times_yr=4)
+            args.variants = ["fast"]
+        if args.charges:
+            over["charges"] = args.charges
+        elif args.quick:
+            over["charges"] = [1.0]
+        if args.dimers and not args.quick:
+            over["n_dimers"] = args.dimers
+        if args.t_end and not args.quick:
+            over.update(t_end_yr=args.t_end, output_times_yr=max(4, int(round(args.t_end * 2))))
+        base = dataclasses.replace(base, checkpoint_every_collisions=100,
+                                   checkpoint_every_seconds=60.0, **over)  # fmt: skip
+        names = [REFERENCE, *args.variants]
+        if not args.no_run:
+            run_ensembles(args.root, base, names, max(1, args.jobs))
+        ref = ensemble(args.root / REFERENCE, args.times)
+        results = {}
+        for name in args.variants:
+            results[name] = compare_ensembles(ref, ensemble(args.root / name, args.times),
+                                              args.seed)  # fmt: skip
+            print_comparison(name, results[name])
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(report, fh, indent=1)
+        meta = {"command": " ".join(sys.argv), "python": platform.python_version(),
+                "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
+                "machine": platform.machine()}  # fmt: skip
+        Path(args.json).write_text(json.dumps(_jsonable({"meta": meta, "variants": results}),
+                                              indent=1))  # fmt: skip
     return 0
 
 

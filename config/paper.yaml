@@ -23,6 +23,13 @@ analysis:
   mean_size_times: 490     # <M>(t) every 0.2 yr
   paper_comparison:
     t_early_yr: 5.0        # [yr] window of the early slope
+  outcomes:                # outcome maps and kernel tables, bins [lo, hi)
+    size_bins: [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384]  # [particles]
+    speed_bins_d_per_tau: [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4,
+                           2.6, 2.8, 3.0]  # [d/tau]
+    min_events: 10         # fewer events per bin: hatched in the figure
+  structure:               # structure of the grown agglomerates (README "Structure")
+    m_min: 4               # smallest agglomerate [particles] in the fractal fit
   convergence:
     t_min_yr: 0.0
     t_max_yr: null

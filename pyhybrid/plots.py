@@ -3,7 +3,8 @@
 Matplotlib's object-oriented interface with the Agg canvas: no display is needed and
 nothing changes the backend of the calling program.  Every function takes data (from
 :mod:`pyhybrid.analysis`) and the paths to write (``.png``, ``.pdf``, ...).  Sizes M are in
-particles, times in years, stopping times in s and velocities in m/s (physics.md section 0).
+particles, times in years, stopping times in s and velocities in m/s (physics.md section 0),
+except the collision speeds of the outcome maps (:func:`outcome_maps`), in d/tau as stored.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -23,6 +24,9 @@ from numpy.typing import NDArray
 from . import paper
 from .analysis import M0, SizeDistribution, convergence_model, rescale
 
+if TYPE_CHECKING:
+    from .analysis.outcomes import OutcomeMaps
+
 __all__ = [
     "charge_colors",
     "fig1_velocity_map",
@@ -31,8 +35,10 @@ __all__ = [
     "fig4_convergence",
     "fig5_asd_evolution",
     "fig6_rescaled_asd",
+    "outcome_maps",
     "paper_comparison",
     "save",
+    "structure_figure",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -422,5 +428,229 @@ def fig6_rescaled_asd(asds: Mapping[str, SizeDistribution], fits: Mapping[str, M
         title += f" (no tail fit: q = {', '.join(skipped)})"
     top.set_title(title, fontsize=10)
     top.legend(fontsize=7)
+    save(fig, paths, dpi)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# outcome maps
+# --------------------------------------------------------------------------------------------
+
+#: Colour of every outcome class in :func:`outcome_maps`, in the order of the legend.
+OUTCOME_COLORS: dict[str, str] = {"miss": "0.45", "sticking": "tab:blue", "bouncing": "tab:orange",
+                                  "mass_transfer": "tab:green", "erosion": "tab:purple",
+                                  "fragmentation": "tab:red", "unknown": "tab:brown"}  # fmt: skip
+
+
+def _speed_panel(ax: Any, m: OutcomeMaps, classes: Sequence[str], min_events: int) -> None:
+    """Class probabilities against v with Wilson errors; events per bin as grey steps."""
+    d = m.speed
+    n = d["n_events"].to_numpy(np.int64)
+    edges = m.speed_bins
+    occupied = np.flatnonzero(n > 0)
+    counts = ax.twinx()
+    counts.stairs(n, edges, color="0.88", fill=True)
+    counts.set_ylim(0.0, max(1.0, float(n.max(initial=0))) * 1.05)
+    counts.set_ylabel("events per bin (grey)", fontsize=8, color="0.45")
+    counts.tick_params(labelsize=7, colors="0.45")
+    ax.set_zorder(counts.get_zorder() + 1)  # the probabilities in front of the counts
+    ax.patch.set_visible(False)
+    if occupied.size == 0:
+        ax.text(0.5, 0.5, "no events with a speed\n(constant kernel)", transform=ax.transAxes,
+                ha="center", va="center", fontsize=8)  # fmt: skip
+    else:
+        mid = 0.5 * (edges[:-1] + edges[1:])
+        vm = d["v_mean_d_per_tau"].to_numpy(np.float64)
+        x = np.where(np.isfinite(vm), vm, mid)[occupied]
+        rough = n[occupied] < min_events
+        for name in classes:
+            p = d[f"p_{name}"].to_numpy(np.float64)[occupied]
+            err = np.vstack([p - d[f"p_{name}_lo"].to_numpy(np.float64)[occupied],
+                             d[f"p_{name}_hi"].to_numpy(np.float64)[occupied] - p])  # fmt: skip
+            color = OUTCOME_COLORS[name]
+            ax.errorbar(x, p, yerr=err, color=color, lw=1.1, capsize=2, elinewidth=0.8,
+                        marker="o", ms=3.5, label=name.replace("_", " "))  # fmt: skip
+            if rough.any():  # few events: open markers
+                ax.plot(x[rough], p[rough], "o", ms=3.5, mfc="white", mec=color, ls="none")
+        ax.set_xlim(edges[int(occupied[0])], edges[int(occupied[-1]) + 1])
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel(r"collision speed $v$ [$d/\tau$]")
+    ax.set_ylabel("probability of the class")
+    note = f", {m.n_no_speed} without a speed" if m.n_no_speed else ""
+    ax.set_title(f"{_q(m.label)}: {int(n.sum())} events{note}", fontsize=9)
+
+
+def _size_panel(ax: Any, m: OutcomeMaps, min_events: int) -> Any:
+    """P(sticking) over the size bins of M_1 (x) and M_2 (y), the events of every cell
+    written in it, cells with fewer than ``min_events`` hatched; returns the mesh (None
+    without events)."""
+    from matplotlib.patches import Rectangle
+
+    d = m.sizes
+    e = m.size_bins
+    nb = e.size - 1
+    i1 = np.searchsorted(e, d["m1_lo_particles"].to_numpy(np.float64))
+    i2 = np.searchsorted(e, d["m2_lo_particles"].to_numpy(np.float64))
+    n = np.zeros((nb, nb), np.int64)
+    p = np.full((nb, nb), np.nan)
+    n[i2, i1] = d["n_events"].to_numpy(np.int64)  # rows: M_2, columns: M_1
+    p[i2, i1] = d["p_sticking"].to_numpy(np.float64)
+    occupied = np.argwhere(n > 0)
+    ax.set_xlabel(r"larger partner $M_1$ [particles]")
+    ax.set_ylabel(r"smaller partner $M_2$ [particles]")
+    ax.set_title(f"P(sticking); hatched: < {min_events} events", fontsize=9)
+    if occupied.size == 0:
+        ax.text(0.5, 0.5, "no events in the size bins", transform=ax.transAxes, ha="center",
+                va="center", fontsize=8)  # fmt: skip
+        return None
+    lo1, top1 = int(occupied[:, 1].min()), int(occupied[:, 1].max()) + 1
+    lo2, top2 = int(occupied[:, 0].min()), int(occupied[:, 0].max()) + 1
+    mesh = ax.pcolormesh(e[lo1 : top1 + 1], e[lo2 : top2 + 1],
+                         np.ma.masked_invalid(p[lo2:top2, lo1:top1]), cmap="viridis",
+                         norm=Normalize(vmin=0.0, vmax=1.0), edgecolors="0.95",
+                         linewidth=0.4)  # fmt: skip
+    size = 7.0 if top1 - lo1 <= 8 else 5.5
+    for r, c in occupied:
+        xc, yc = math.sqrt(e[c] * e[c + 1]), math.sqrt(e[r] * e[r + 1])
+        ax.text(xc, yc, str(n[r, c]), ha="center", va="center", fontsize=size,
+                color="white" if p[r, c] < 0.6 else "black")  # fmt: skip
+        if n[r, c] < min_events:
+            ax.add_patch(Rectangle((e[c], e[r]), e[c + 1] - e[c], e[r + 1] - e[r], fill=False,
+                                   hatch="////", edgecolor="0.75", lw=0))  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_facecolor("0.97")  # no events
+    ax.set_xlim(e[lo1], e[top1])
+    ax.set_ylim(e[lo2], e[top2])
+    for axis, lo, top in ((ax.xaxis, lo1, top1), (ax.yaxis, lo2, top2)):
+        axis.set_ticks(e[lo : top + 1], [f"{v:g}" for v in e[lo : top + 1]], fontsize=7)
+        axis.set_ticks([], minor=True)
+    return mesh
+
+
+def outcome_maps(maps: Sequence[OutcomeMaps], paths: Sequence[str | Path],
+                 min_events: int = 10, dpi: int = DPI) -> Figure:  # fmt: skip
+    """Outcome maps (:mod:`pyhybrid.analysis.outcomes`), one row per charge.
+
+    Left: the probability of every class that occurs for that charge against the collision
+    speed v [d/tau] (markers at the mean v of the bin's events, error bars the Wilson 68 %
+    intervals, open markers bins of fewer than ``min_events`` events) and the events per
+    speed bin (grey, right axis), over the same speeds for every charge.  Right:
+    P(sticking) over the size bins of the larger (M_1) and the smaller partner (M_2)
+    [particles], the number of events written in every cell, cells of fewer than
+    ``min_events`` events hatched.  The other classes of the size map are in the kernel
+    table.
+    """
+    from matplotlib.lines import Line2D
+
+    ms = sorted(maps, key=lambda m: m.charge)
+    if not ms:
+        raise ValueError("no outcome maps to plot")
+    fig = _figure(10.0, 3.4 * len(ms) + 0.6)
+    axes = fig.subplots(len(ms), 2, squeeze=False, width_ratios=[1.15, 1.0])
+    mesh = None
+    shown: set[str] = set()
+    for (sp, sz), m in zip(axes, ms, strict=True):
+        present = [c for c in OUTCOME_COLORS
+                   if int(m.speed[f"n_{c}"].sum()) > 0 or int(m.sizes[f"n_{c}"].sum()) > 0]
+        _speed_panel(sp, m, present, min_events)
+        shown.update(present)
+        mesh = _size_panel(sz, m, min_events) or mesh
+    limits = [ax.get_xlim() for ax, m in zip(axes[:, 0], ms, strict=True)
+              if int(m.speed["n_events"].sum()) > 0]
+    if limits:  # the same speeds for every charge
+        for ax in axes[:, 0]:
+            ax.set_xlim(min(lo for lo, _ in limits), max(hi for _, hi in limits))
+    handles = [Line2D([], [], color=OUTCOME_COLORS[c], marker="o", ms=3.5, lw=1.1,
+                      label=c.replace("_", " ")) for c in OUTCOME_COLORS if c in shown]
+    if handles:
+        fig.legend(handles=handles, loc="outside upper center", ncols=len(handles), fontsize=8,
+                   title="outcome class (Wilson 68 % errors; open markers: < "
+                         f"{min_events} events)", title_fontsize=8)  # fmt: skip
+    if mesh is not None:
+        fig.colorbar(mesh, ax=list(axes[:, 1]), label="P(sticking)", shrink=0.7)
+    save(fig, paths, dpi)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# structure of the grown agglomerates (pyhybrid.analysis.structure)
+# --------------------------------------------------------------------------------------------
+
+
+def _binned_median(ax: Any, size: FloatArray, value: FloatArray, color: Any, label: str) -> None:
+    """Median and interquartile range of ``value`` in logarithmic size bins (>= 3 points)."""
+    edges = np.unique(np.round(np.geomspace(1, max(size.max(), 2) + 1, 14)))
+    k = np.digitize(size, edges) - 1
+    xs, med, lo, hi = [], [], [], []
+    for b in np.unique(k):
+        v = value[k == b]
+        if v.size >= 3:
+            xs.append(float(np.exp(np.mean(np.log(size[k == b])))))
+            q1, q2, q3 = np.percentile(v, [25, 50, 75])
+            med.append(q2)
+            lo.append(q2 - q1)
+            hi.append(q3 - q2)
+    if xs:
+        ax.errorbar(xs, med, yerr=[lo, hi], color=color, marker="o", ms=3, lw=1, capsize=2,
+                    label=label)  # fmt: skip
+
+
+def structure_figure(tables: Mapping[str, pd.DataFrame], fits: Mapping[str, pd.DataFrame],
+                     paths: Sequence[str | Path], dpi: int = DPI) -> Figure:  # fmt: skip
+    """Structure of the grown agglomerates per charge: at the latest output time r_g, the
+    filling factor, the coordination number and the binding energy per particle against
+    the size M (medians and interquartile ranges in logarithmic size bins; r_g as points with
+    the fitted M = k_f r_g^D_f), and D_f and the mean filling factor against time
+    (:func:`pyhybrid.analysis.structure.fractal_fits`).  Units: r_g in d, energies in
+    m d^2 / tau^2, times in yr."""
+    if not tables:
+        raise ValueError("no structure tables to plot")
+    fig = _figure(11.0, 6.6)
+    axes = fig.subplots(2, 3)
+    colors = charge_colors(list(tables))
+    panels = [("filling_factor", r"filling factor $\phi$"),
+              ("coordination_number", "mean coordination number"),
+              ("binding_energy_per_particle", r"$E_\mathrm{b} / M$ [$m\,d^2/\tau^2$]")]  # fmt: skip
+    for label in sorted(tables, key=float):
+        tab, fit, color = tables[label], fits[label], colors[label]
+        t_last = float(tab["time_yr"].max())
+        last = tab[tab["time_yr"] == t_last]
+        m = last["size"].to_numpy(np.float64)
+        ax = axes[0, 0]
+        ax.scatter(m, last["gyration_radius"], s=5, lw=0, alpha=0.4, color=color)
+        row = fit[fit["time_yr"] == t_last]
+        if len(row) and np.isfinite(row["d_f"].iloc[0]):
+            d_f, err, k_f = (float(row[c].iloc[0]) for c in ("d_f", "d_f_err", "k_f"))
+            grid = np.geomspace(max(float(row["m_min"].iloc[0]), 1.0), m.max(), 20)
+            ax.plot(grid, (grid / k_f) ** (1 / d_f), color=color, lw=1.2,
+                    label=f"{_q(label)}: $D_f = {d_f:.2f} \\pm {err:.2f}$")  # fmt: skip
+        for ax, (col, _) in zip(axes[0, 1:].tolist() + [axes[1, 0]], panels, strict=True):
+            _binned_median(ax, m, last[col].to_numpy(np.float64), color, _q(label))
+        ok = np.isfinite(fit["d_f"])
+        axes[1, 1].errorbar(fit["time_yr"][ok], fit["d_f"][ok], yerr=fit["d_f_err"][ok],
+                            color=color, marker="o", ms=3, lw=1, capsize=2,
+                            label=_q(label))  # fmt: skip
+        axes[1, 2].plot(fit["time_yr"], fit["filling_factor_mean"], color=color, marker="o",
+                        ms=3, lw=1, label=_q(label))  # fmt: skip
+    ax = axes[0, 0]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylabel(r"radius of gyration $r_g$ [$d$]")
+    for ax, (_, name) in zip(axes[0, 1:].tolist() + [axes[1, 0]], panels, strict=True):
+        ax.set_xscale("log")
+        ax.set_ylabel(name)
+    for ax in [*axes[0], axes[1, 0]]:
+        _plain_log_axis(ax.xaxis)
+        ax.set_xlabel("size $M$ [particles] (latest output time)")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
+    m_min = int(next(iter(fits.values()))["m_min"].iloc[0]) if fits else 2
+    axes[1, 1].set_ylabel(r"fractal dimension $D_f$")
+    axes[1, 2].set_ylabel(rf"mean $\phi$ ($M \geq {m_min}$)")
+    for ax in axes[1, 1:]:
+        ax.set_xlabel("t [yr]")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
     save(fig, paths, dpi)
     return fig

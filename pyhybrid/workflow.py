@@ -94,12 +94,25 @@ def _velocity_map(analysis: Mapping[str, Any]) -> None:
                           f"tau_min_s = {lo!r}, got {hi!r}")  # fmt: skip
 
 
+def _outcome_bins(analysis: Mapping[str, Any]) -> None:
+    from .analysis.outcomes import check_bin_edges
+
+    oc = analysis.get("outcomes") or {}
+    for key, positive in (("size_bins", True), ("speed_bins_d_per_tau", False)):
+        if oc.get(key) is not None:
+            try:
+                check_bin_edges(oc[key], key, positive=positive)
+            except ValueError as exc:
+                raise ConfigError(f"config key 'analysis.outcomes.{key}': {exc}") from None
+
+
 def check_config(config: Mapping[str, Any]) -> KMCConfig:
     """Check a workflow configuration with the package's own rules (after the JSON schema).
 
     The ``kmc`` section is validated by :func:`pyhybrid.config.parse_config` (every key,
-    the same checks as ``python -m pyhybrid evolve``); of the ``analysis`` section, the
-    relations between keys that the schema cannot state (fit windows inside the run).
+    the same checks as ``python -m pyhybrid evolve``); of the ``analysis`` section, what
+    the schema cannot state (fit windows inside the run, bin edges of the outcome maps
+    increasing).
 
     Returns
     -------
@@ -117,6 +130,7 @@ def check_config(config: Mapping[str, Any]) -> KMCConfig:
     charge_labels(kmc.charges)
     _analysis_window(config.get("analysis") or {}, kmc.t_end_yr)
     _velocity_map(config.get("analysis") or {})
+    _outcome_bins(config.get("analysis") or {})
     return kmc
 
 

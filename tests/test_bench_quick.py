@@ -7,6 +7,7 @@ import runpy
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parent.parent / "bench"
@@ -43,3 +44,32 @@ def test_end_convergence_quick(tmp_path: Path) -> None:
     _run("end_convergence.py", "--quick", "--rules", "settled", "--json", str(out))
     rows = json.loads(out.read_text())["rows"]
     assert [r["set"] for r in rows] == ["dimers q=1 v=1.4", "library q=1"]
+
+
+def test_compare_ensembles_quick(tmp_path: Path) -> None:
+    out = tmp_path / "eq.json"
+    _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
+    rec = json.loads(out.read_text())["variants"]["fast"]
+    assert set(rec["charges"]) == {"q~1.0"} and rec["charges"]["q~1.0"]["populations"] == 4
+    obs = rec["charges"]["q~1.0"]["observables"]
+    assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
+            "first_top_up_yr", "final_size_distribution"} <= set(obs)  # fmt: skip
+    assert 0 < obs["final_size_distribution"]["perm_p"] <= 1
+    assert isinstance(rec["passes"], bool) and rec["n_tests"] > 0
+    # a rerun adds nothing and compares the same files
+    _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
+    assert json.loads(out.read_text())["variants"]["fast"]["charges"] == rec["charges"]
+
+
+def test_compare_ensembles_statistics() -> None:
+    """Holm's correction and the detectable difference against hand-computed values."""
+    mod = runpy.run_path(str(BENCH / "compare_ensembles.py"), run_name="compare_ensembles")
+    assert mod["holm"]([0.01, 0.04, 0.03, float("nan")])[:3] == pytest.approx([0.03, 0.06, 0.06])
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(10, 1, 40), rng.normal(10, 1, 40)
+    row = mod["compare_scalar"](x, y, rng)
+    se = np.sqrt(x.var(ddof=1) / 40 + y.var(ddof=1) / 40)
+    assert row["detectable_rel"] == pytest.approx(2.8016 * se / x.mean(), rel=1e-4)
+    assert row["diff_lo"] < row["diff"] < row["diff_hi"]
+    far = mod["compare_scalar"](x, y + 2.0, rng)  # two standard deviations apart
+    assert far["mw_p"] < 1e-6 and far["rel_lo"] > 0

@@ -221,3 +221,69 @@ def test_files_without_snapshot_structure_are_read(tmp_path):
     old = ph.read_population(rec.path)
     assert old.snapshot_structure is None
     assert [s.tolist() for s in old.snapshots] == [s.tolist() for s in rec.snapshots]
+
+
+# --------------------------------------------------------------------------------------------
+# the workflow stage (pyhybrid.analysis.structure)
+# --------------------------------------------------------------------------------------------
+
+
+def test_population_structure_pools_every_output_time(tmp_path):
+    from pyhybrid.analysis.structure import STRUCTURE_COLUMNS, population_structure
+
+    rec = _population(tmp_path)
+    table = population_structure([rec.path])
+    assert list(table.columns) == list(STRUCTURE_COLUMNS)
+    assert len(table) == sum(len(s) for s in rec.snapshots)
+    assert sorted(set(table["time_yr"])) == rec.snapshot_times_yr.tolist()
+    assert np.allclose(table["characteristic_radius"] ** 2, 5 / 3 * table["gyration_radius"] ** 2)
+    last = table[table["time_yr"] == rec.end_time_yr]
+    assert np.array_equal(last["size"].to_numpy(), rec.snapshots[-1])
+    # a file without stored structure contributes its final state at the end time
+    with h5py.File(rec.path, "r+") as f:
+        for name in st.SNAPSHOT_COLUMNS:
+            del f[f"snapshots/structure_{name}"]
+    old = population_structure([rec.path])
+    assert set(old["time_yr"]) == {rec.end_time_yr}
+    assert np.array_equal(old["gyration_radius"].to_numpy(), last["gyration_radius"].to_numpy())
+    with pytest.raises(ValueError, match="at least one"):
+        population_structure([])
+
+
+def test_fractal_fits_recover_an_exact_power_law():
+    import pandas as pd
+
+    from pyhybrid.analysis.structure import fractal_fits
+
+    sizes = np.array([2, 3, 4, 6, 9, 14, 20, 33, 50] * 2)
+    d_f, k_f = 2.1, 1.7
+    rg = (sizes / k_f) ** (1 / d_f)
+    table = pd.DataFrame({"time_yr": [1.0] * 9 + [2.0] * 9, "size": sizes,
+                          "gyration_radius": rg, "filling_factor": 0.5,
+                          "coordination_number": 2.0, "binding_energy": sizes * 0.3})  # fmt: skip
+    fits = fractal_fits(table, m_min=4)
+    assert fits["time_yr"].tolist() == [1.0, 2.0] and fits["n"].tolist() == [7, 7]
+    assert np.allclose(fits["d_f"], d_f, rtol=1e-12) and np.allclose(fits["k_f"], k_f)
+    assert np.all(fits["d_f_err"] < 1e-10)
+    assert np.allclose(fits["binding_energy_per_particle_mean"], 0.3)
+    # a time with a single radius gives NaN, not an error
+    one = fractal_fits(table.assign(gyration_radius=1.0), m_min=4)
+    assert one["d_f"].isna().all()
+    with pytest.raises(ValueError, match="m_min"):
+        fractal_fits(table, m_min=1)
+    with pytest.raises(ValueError, match="lacks the columns"):
+        fractal_fits(table.drop(columns="filling_factor"))
+
+
+def test_structure_figure_is_written(tmp_path):
+    from PIL import Image
+
+    from pyhybrid import plots
+    from pyhybrid.analysis.structure import fractal_fits, population_structure
+
+    table = population_structure([_population(tmp_path).path])
+    out = tmp_path / "structure.png"
+    plots.structure_figure({"1.0": table}, {"1.0": fractal_fits(table, m_min=3)}, [out], dpi=50)
+    assert Image.open(out).format == "PNG" and out.stat().st_size > 5000
+    with pytest.raises(ValueError, match="no structure tables"):
+        plots.structure_figure({}, {}, [out])

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -63,6 +64,7 @@ def test_paper_scale_on_slurm_plans_168_populations(tmp_path):
     assert counts["evolve"] == 168
     assert counts["combine"] == counts["fit_convergence"] == counts["fit_asd"] == 3
     assert all(counts[f"fig{n}"] == 1 for n in range(1, 7)) and counts["table2"] == 1
+    assert counts["outcomes"] == 1 and counts["fig_structure"] == 1 and counts["structure"] == 3
 
 
 @pytest.mark.parametrize("override,key", [
@@ -104,6 +106,23 @@ def test_real_run_of_the_test_config(workdir):
     assert table["paper_m_inf"].tolist() == [8.0, 10.5, 14.7]
     md = (results / "table2.md").read_text()
     assert md.startswith("| q/q_ref |") and "| 1.1 |" in md
+    kernel = pd.read_csv(results / "outcomes" / "kernel_sizes.csv")
+    assert sorted(set(kernel["q"])) == [0.9, 1.0, 1.1]
+    assert list(kernel.columns[:5]) == ["q", "m1_lo_particles", "m1_hi_particles",
+                                        "m2_lo_particles", "m2_hi_particles"]  # fmt: skip
+    full = kernel[kernel["n_events"] > 0]
+    p = full[[f"p_{c}" for c in ("miss", "sticking", "bouncing", "mass_transfer", "erosion",
+                                 "fragmentation", "unknown")]]  # fmt: skip
+    assert not full.empty and np.allclose(p.sum(axis=1), 1.0)
+    assert (results / "outcomes" / "kernel_speed.csv").is_file()
+    assert (results / "figures" / "outcomes.png").stat().st_size > 1000
+    structure = pd.read_csv(results / "structure" / "structure_q~1.0.csv")
+    assert {"time_yr", "size", "gyration_radius", "filling_factor", "coordination_number",
+            "binding_energy"} <= set(structure.columns)  # fmt: skip
+    assert sorted(set(structure["time_yr"]))[-1] == pytest.approx(cfg["t_end_yr"])
+    fractal = pd.read_csv(results / "structure" / "fractal_q~1.0.csv")
+    assert len(fractal) == structure["time_yr"].nunique() and "d_f_err" in fractal.columns
+    assert (results / "figures" / "structure.png").stat().st_size > 1000
     for log in ("evolve/q~1.0/pop~0.log", "combine/q~1.0.log", "table2.log"):
         assert (results / "logs" / log).is_file()
     print(f"workflow run of config/test.yaml: {wall:.1f} s")
@@ -134,6 +153,7 @@ def test_config_edits_rerun_exactly_the_affected_jobs(workdir):
     assert counts["evolve"] == pops and counts["combine"] == 1, res.stdout
     assert counts["fit_asd"] == counts["fit_convergence"] == counts["asd"] == 1
     assert "velocity_map" not in counts and "fig1" not in counts
+    assert counts["structure"] == 1 and counts["fig_structure"] == 1
     data["kmc"]["charges"] = [0.9, 1.1]
     data["kmc"]["populations"] = pops + 1
     (workdir / "config" / "fewer.yaml").write_text(yaml.safe_dump(data))

@@ -53,6 +53,13 @@ def all_targets():
         f"{RESULTS}/paper_comparison.md",
         f"{RESULTS}/figures/paper_comparison.png",
         f"{RESULTS}/figures/paper_comparison.pdf",
+        f"{RESULTS}/outcomes/kernel_sizes.csv",
+        f"{RESULTS}/outcomes/kernel_speed.csv",
+        f"{RESULTS}/figures/outcomes.png",
+        f"{RESULTS}/figures/outcomes.pdf",
+        f"{RESULTS}/figures/structure.png",
+        f"{RESULTS}/figures/structure.pdf",
+        *per_charge(f"{RESULTS}/structure/fractal_q~{{q}}.csv"),
         *per_charge(f"{RESULTS}/fits/convergence_q~{{q}}.csv"),
         *per_charge(f"{RESULTS}/fits/asd_q~{{q}}.csv"),
     ]

@@ -248,6 +248,56 @@ properties:
             exclusiveMinimum: 0
             default: 5.0
             description: End of the window of the early slope of <M>(t) - 2 = s t [yr].
+      outcomes:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >
+          Outcome maps and kernel tables (results/outcomes/kernel_sizes.csv,
+          kernel_speed.csv): the probability of every outcome class per bin of the two
+          partners' sizes and per bin of the collision speed, pooled over populations.
+          Bins are half-open [lo, hi); edges strictly increasing.
+        properties:
+          size_bins:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            default: [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384]
+            description: >
+              Edges of the bins of the larger (M_1) and the smaller (M_2) partner's size
+              [particles]; events outside are left out of the size map.
+          speed_bins_d_per_tau:
+            type: array
+            items: {type: number, minimum: 0}
+            minItems: 2
+            default: [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6,
+                      2.8, 3.0]
+            description: >
+              Edges of the bins of the free relative speed v [d/tau] (1 d/tau = 4.2 cm/s; two
+              dimers: 1.11 d/tau); events without a speed (constant kernel) or outside are
+              left out of the speed map.
+          min_events:
+            type: integer
+            minimum: 1
+            default: 10
+            description: Bins with fewer events are hatched (open markers) in the figure [1].
+      structure:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >
+          Structure of the grown agglomerates (results/structure/structure_q~{q}.csv,
+          fractal_q~{q}.csv, figures/structure.png): r_g, filling factor, coordination
+          number and Coulomb binding energy of every agglomerate at every output time, and
+          the fractal dimension D_f at every output time.
+        properties:
+          m_min:
+            type: integer
+            minimum: 2
+            default: 4
+            description: >
+              Smallest agglomerate [particles] in the fit of M = k_f r_g^D_f and in the mean
+              structure per time.
       convergence:
         type: object
         additionalProperties: false

@@ -31,6 +31,10 @@ One module per workflow stage, named like its rule in ``analysis/rules/``:
     (:data:`PAPER_TABLE2`, from :mod:`pyhybrid.paper`).
 :mod:`~pyhybrid.analysis.paper_comparison` (rule ``paper_comparison``)
     The fuller comparison with the paper (not re-exported here; import the module).
+:mod:`~pyhybrid.analysis.outcomes` (rule ``outcomes``)
+    Outcome class probabilities per bin of the partners' sizes and of the collision speed,
+    pooled over populations, with Wilson intervals, and the kernel tables (not re-exported
+    here; import the module).
 :mod:`~pyhybrid.analysis.common`
     Shared helpers (<M>_0, array types, the seeded bootstrap generator and error).
 
