@@ -73,3 +73,34 @@ def test_compare_ensembles_statistics() -> None:
     assert row["diff_lo"] < row["diff"] < row["diff_hi"]
     far = mod["compare_scalar"](x, y + 2.0, rng)  # two standard deviations apart
     assert far["mw_p"] < 1e-6 and far["rel_lo"] > 0
+
+
+def test_population_cost_quick(tmp_path: Path) -> None:
+    out, fig = tmp_path / "cost.json", tmp_path / "fig2.png"
+    _run("population_cost.py", "--quick", "--json", str(out), "--figure", str(fig))
+    rec = json.loads(out.read_text())
+    assert {"command", "settings", "methods", "runs", "mode_ratios", "figures"} <= set(rec)
+    assert [(r["charge"], r["mode"]) for r in rec["runs"]] == [(1.1, "paper"), (1.1, "fast")]
+    for r in rec["runs"]:
+        assert {"t_reached_yr", "wall_s", "events", "cost", "time_fit", "size_fit",
+                "projection", "event_kinds", "phases", "per_collision"} <= set(r)  # fmt: skip
+        assert r["events"] == len(r["events_table"]["n_dem"]) > 0
+        kinds = r["event_kinds"]
+        assert {"miss", "sticking", "bouncing", "fragmentation"} <= set(kinds)
+        assert sum(k["events"] for k in kinds.values()) == r["events"]
+        assert sum(k["fraction_events"] for k in kinds.values()) == pytest.approx(1.0, abs=1e-9)
+        assert sum(k["fraction_wall"] for k in kinds.values()) == pytest.approx(1.0, abs=1e-9)
+        phases = r["phases"]
+        assert {"rigid_flight", "soft_approach", "contact", "after_recede"} <= set(phases)
+        total = sum(p["wall_s"] for p in phases.values())
+        assert total == pytest.approx(r["wall_s"], rel=1e-9)
+        assert sum(p["fraction_wall"] for p in phases.values()) == pytest.approx(1.0, rel=1e-9)
+        steps = sum(phases[p]["steps"] for p in ("soft_approach", "contact", "after_recede"))
+        assert steps == sum(r["events_table"]["steps"])
+        assert {"time_law_h", "size_law_h", "latest_rate_h"} <= set(r["projection"])
+    (ratio,) = rec["mode_ratios"]
+    assert ratio["charge"] == 1.1
+    assert set(rec["figures"]) == {"paper", "fast"}
+    assert rec["figures"]["paper"] == str(fig)
+    for path in rec["figures"].values():
+        assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
