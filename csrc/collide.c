@@ -208,9 +208,8 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* fast mode: may the current fragments move as rigid bodies? (all quiescent, far apart) */
-static int may_freeze(hyb_ws *w, const hyb_params *p) {
-    if (!hyb_fragments_all_quiet(w, p->temperature)) return 0;
+/* fast mode: may the current fragments, all quiescent, move as rigid bodies? (far apart) */
+static int may_freeze_quiet(hyb_ws *w, const hyb_params *p) {
     if (w->nfrag < 2) return 1;
     if (p->fast_paper_thaw && !hyb_fragments_isolated(w, p->freeze_distance_factor)) return 0;
     return hyb_fragments_min_gap(w) > p->freeze_gap_factor * p->switch_gap;
@@ -310,7 +309,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     int rigid = 0;
     hyb_fragments(&w);
     /* bodies from a previous collision ended quiescent: freeze them at once if they still are */
-    if (fast && may_freeze(&w, p)) rigid = 1;
+    if (fast && hyb_fragments_all_quiet(&w, p->temperature) && may_freeze_quiet(&w, p)) rigid = 1;
     if (s->trace_every > 0) {
         double g0;
         if (!hyb_candidates_build(&w, p, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
@@ -366,11 +365,11 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
          * of a quiescent Coulomb-bound agglomerate may open for a moment: only heat, not
          * such a flicker of the fragment count, restarts the window. */
         int settle = nf < 2 || p->end_rule == HYB_END_SETTLED;
-        int separated = -1; /* not yet evaluated */
+        int separated = -1, quiet = -1; /* not yet evaluated in this step */
         if (isnan(out->recede_time)) {
             if (!settle) {
                 if ((separated = hyb_fragments_separated(&w, p->end_rule))) out->recede_time = t;
-            } else if (hyb_fragments_all_quiet(&w, p->temperature)) {
+            } else if ((quiet = hyb_fragments_all_quiet(&w, p->temperature))) {
                 if (t_quiet < 0) t_quiet = t;
                 if (t - t_quiet >= p->temperature_window &&
                     (separated = nf < 2 || hyb_fragments_separated(&w, p->end_rule)))
@@ -394,9 +393,9 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             out->capped = 2;
             break;
         }
-        if (fast && hyb_fragments_all_quiet(&w, p->temperature)) {
+        if (fast && (quiet >= 0 ? quiet : hyb_fragments_all_quiet(&w, p->temperature))) {
             if (t_quiet_all < 0) t_quiet_all = t;
-            if (t - t_quiet_all >= p->temperature_window && may_freeze(&w, p)) rigid = 1;
+            if (t - t_quiet_all >= p->temperature_window && may_freeze_quiet(&w, p)) rigid = 1;
         } else {
             t_quiet_all = -1.0;
         }

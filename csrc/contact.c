@@ -12,8 +12,11 @@
 #include "internal.h"
 #include "vec.h"
 
-void hyb_slider(double k, double gamma, double f_c, int dim, const double *xi, const double *v,
-                double *reaction, double *dxi) {
+/* The continuous slider of hyb_slider, inlined into the contact law (hyb_slider is public,
+ * so calls to it go through the symbol table). */
+static inline void slider_continuous(double k, double gamma, double f_c, int dim,
+                                     const double *xi, const double *v, double *reaction,
+                                     double *dxi) {
     /* Trial reaction F_tr = k xi + gamma v; stick if |F_tr| <= F_c (section 3). */
     double ftr[3], m2 = 0.0;
     for (int a = 0; a < dim; a++) {
@@ -35,6 +38,11 @@ void hyb_slider(double k, double gamma, double f_c, int dim, const double *xi, c
             dxi[a] = (fce - k * xi[a]) / gamma;
         }
     }
+}
+
+void hyb_slider(double k, double gamma, double f_c, int dim, const double *xi, const double *v,
+                double *reaction, double *dxi) {
+    slider_continuous(k, gamma, f_c, dim, xi, v, reaction, dxi);
 }
 
 void hyb_slider_reset(double k, double gamma, double f_c, int dim, double *xi, const double *v) {
@@ -111,9 +119,9 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
     } else {
         double dummy[HYB_SPRING_LEN];
         double *ds = dspring ? dspring : dummy;
-        hyb_slider(p->k_t, p->gamma_t, fc_t, 3, xi_t, v_t, F_t, ds);
-        hyb_slider(p->k_r, p->gamma_r, fc_r, 3, xi_r, v_r, F_r, ds + 3);
-        hyb_slider(p->k_s, p->gamma_s, fc_s, 1, xi_s, &w_s, &tau_s, ds + 6);
+        slider_continuous(p->k_t, p->gamma_t, fc_t, 3, xi_t, v_t, F_t, ds);
+        slider_continuous(p->k_r, p->gamma_r, fc_r, 3, xi_r, v_r, F_r, ds + 3);
+        slider_continuous(p->k_s, p->gamma_s, fc_s, 1, xi_s, &w_s, &tau_s, ds + 6);
         /* keep the springs in the rotating tangent plane: d(xi.n)/dt = 0 */
         double ct = v3_dot(xi_t, v_ij) * inv_r, cr = v3_dot(xi_r, v_ij) * inv_r;
         for (int c = 0; c < 3; c++) {

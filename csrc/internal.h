@@ -4,6 +4,10 @@
 
 #include "hyb.h"
 
+/* Everything declared below is internal to the library: hidden symbols are called directly
+ * (no PLT) and may be inlined across the calls of one translation unit. */
+#pragma GCC visibility push(hidden)
+
 #define HYB_R 0.5          /* particle radius [d] (physics.md section 0) */
 #define HYB_R_EFF 0.25     /* effective radius of two equal spheres */
 #define HYB_M_EFF 0.5      /* effective mass of two equal spheres */
@@ -150,5 +154,7 @@ void hyb_multipole_add_charges(const hyb_multipole *src, const double X[3], int 
                                const double *x, const double *y, const double *z,
                                const double *q, double *fx, double *fy, double *fz,
                                double F_src[3], double J_src[3]);
+
+#pragma GCC visibility pop
 
 #endif
