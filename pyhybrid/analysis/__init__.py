@@ -35,6 +35,9 @@ One module per workflow stage, named like its rule in ``analysis/rules/``:
     Outcome class probabilities per bin of the partners' sizes and of the collision speed,
     pooled over populations, with Wilson intervals, and the kernel tables (not re-exported
     here; import the module).
+:mod:`~pyhybrid.analysis.structure` (rules ``structure`` and ``fig_structure``)
+    The structure of every agglomerate at every output time (:mod:`pyhybrid.structure`)
+    over a charge's populations and the fractal dimension per time (not re-exported here).
 :mod:`~pyhybrid.analysis.common`
     Shared helpers (<M>_0, array types, the seeded bootstrap generator and error).
 
