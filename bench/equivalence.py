@@ -54,15 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     modes = {
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
-        # fast mode, soft where paper mode is (within the freezing distance): the default
-        "fast": ("fast", p),
-        "fast_normal_dt": ("fast", ph.ContactParams(dt_normal_speed=True)),
+        # fast mode, soft where paper mode is (within the freezing distance)
+        "fast": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=False)),
+        "fast_normal_dt": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=True)),
         # fast mode soft only inside the switch gap
-        "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False)),
-        "fast_gap_normal_dt": (
-            "fast",
-            ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=True),
-        ),
+        "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=False)),
+        # the KMC default (ContactParams() in fast mode)
+        "fast_gap_normal_dt": ("fast", p),
     }
 
     def progress(k: int) -> None:

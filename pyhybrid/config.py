@@ -300,8 +300,9 @@ def _params(value: Any, path: str, cls: type[Any]) -> Any:
     for key, v in value.items():
         if key not in names:
             raise ConfigError(f"unknown config key '{path}.{key}' (known: {', '.join(names)})")
-        if isinstance(names[key].default, bool):
-            _bool(v, f"{path}.{key}")
+        if isinstance(names[key].default, bool) or names[key].type == "bool | None":
+            if v is not None or names[key].type != "bool | None":  # None: the mode's default
+                _bool(v, f"{path}.{key}")
         elif isinstance(names[key].default, str):
             if not isinstance(v, str):
                 raise _fail(f"{path}.{key}", "a string", v)

@@ -81,10 +81,11 @@ if (_src := _source_hash()) is not None and _src != core_build_hash():
     )
 
 
-def params_struct(params: ContactParams) -> Any:
-    """A ``hyb_params`` struct holding ``params`` (validated once more by the core)."""
+def params_struct(params: ContactParams, mode: str = "paper") -> Any:
+    """A ``hyb_params`` struct holding ``params`` with the defaults of collision ``mode``
+    (:meth:`ContactParams.resolved`; validated once more by the core)."""
     p = ffi.new("hyb_params *")
-    for name, value in params.as_dict().items():
+    for name, value in params.resolved(mode).as_dict().items():
         if name == "contact_time_exponent":
             p.tc_exponent = -float(value)
         elif name == "contact_time_coeff":
@@ -268,7 +269,7 @@ def collide_raw(
     out.label = _ibuf(label)
     out.contact_capacity = cap
     out.pairs, out.springs = _ibuf(pairs), _dbuf(springs)
-    st = lib.hyb_collide(params_struct(params), bodies[0][0], bodies[1][0], setup, out)
+    st = lib.hyb_collide(params_struct(params, mode), bodies[0][0], bodies[1][0], setup, out)
     raise_for_status(st, ffi.string(out.message).decode())
     nc = out.n_contacts
     stats: dict[str, Any] = {

@@ -8,7 +8,7 @@ conversion factors of section 0 for outputs that want SI units.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 
 #: Natural units in SI (physics.md section 0 and Table 1).
 SI = {
@@ -54,10 +54,12 @@ class ContactParams:
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
-    dt_normal_speed : take g_max as the largest normal speed |v_ij . r_ij| / r_ij of the
-        candidate pairs, the impact speed that sets the HKK contact time, instead of the
+    dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
+        the candidate pairs, the impact speed that sets the HKK contact time, instead of the
         largest |v_ij| (section 5, the paper's rule: False).  Rigid rotation of touching
         pairs then no longer shortens dt; oblique impacts still get n_c steps per contact.
+        None (default): the rule of the collision mode, the paper's in paper mode and the
+        normal speed in fast mode (:meth:`resolved`; README "Collision modes").
     contact_time_coeff, contact_time_exponent : t_c(g) = coeff * g**(-exponent) [tau]
         (section 2 fit: 0.0179 g^-0.192).
     d_init_factor : initial CoM distance / extent of the larger agglomerate (section 7).
@@ -83,12 +85,12 @@ class ContactParams:
     multipole_distance_factor : rigid bodies farther apart than this times the larger
         extent interact through multipoles, closer through the exact pairwise sum
         (physics.md section 4).
-    fast_paper_thaw : fast mode: also hand over to the resolved DEM within
+    fast_paper_thaw : fast mode: True: also hand over to the resolved DEM within
         freeze_distance_factor x the larger extent, and freeze again only beyond it, so that
-        agglomerates are soft where the paper's freezing has them soft (default; the
-        variant that the equivalence study cannot tell from paper mode).  False: soft only
-        inside the switch gap, faster, but pass-bys then miss the restructuring that paper
-        mode resolves (README "Collision modes").
+        agglomerates are soft where the paper's freezing has them soft (collision by
+        collision indistinguishable from paper mode).  False (default): soft only inside
+        the switch gap; pass-bys dissipate a little less than in paper mode, and the
+        populations cannot be told from paper mode's (README "Collision modes").
     freezing : paper mode: freeze quiescent agglomerates far from all others into rigid
         bodies (physics.md section 6, the paper's method); False: resolved DEM throughout.
     freeze_distance_factor : freeze beyond, unfreeze within, this times the extent of the
@@ -111,7 +113,7 @@ class ContactParams:
     torsion_length: float = 1.0
     dt_max: float = 1e-3
     steps_per_contact: float = 50.0
-    dt_normal_speed: bool = False
+    dt_normal_speed: bool | None = None
     contact_time_coeff: float = 0.0179
     contact_time_exponent: float = 0.192
     d_init_factor: float = 10.0
@@ -127,7 +129,7 @@ class ContactParams:
     ode_eps_rel: float = 1e-10
     ode_eps_abs: float = 1e-12
     multipole_distance_factor: float = 3.0
-    fast_paper_thaw: bool = True
+    fast_paper_thaw: bool = False
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3
@@ -141,8 +143,8 @@ class ContactParams:
             value = getattr(self, f.name)
             if f.name == "end_rule":
                 continue
-            if f.type in ("bool", bool):
-                if not isinstance(value, bool):
+            if f.type in ("bool", bool, "bool | None"):
+                if not isinstance(value, bool) and not (value is None and f.type != "bool"):
                     raise ValueError(f"ContactParams.{f.name} must be a bool, got {value!r}")
                 continue
             if f.name == "min_freeze_size" and not isinstance(value, int):
@@ -161,7 +163,14 @@ class ContactParams:
                 f"ContactParams.max_initial_overlap must be < 0.5, got {self.max_initial_overlap}"
             )
 
-    def as_dict(self) -> dict[str, float | bool | str]:
+    def resolved(self, mode: str) -> ContactParams:
+        """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
+        becomes False in paper mode (the paper's step rule) and True in fast mode."""
+        if self.dt_normal_speed is not None:
+            return self
+        return replace(self, dt_normal_speed=mode == "fast")
+
+    def as_dict(self) -> dict[str, float | bool | str | None]:
         """The parameters as a plain dict (for provenance in output files)."""
         return asdict(self)
 

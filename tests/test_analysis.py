@@ -377,7 +377,7 @@ def test_schema_defaults_are_the_package_defaults():
             assert props[f.name]["default"] == getattr(obj, f.name), (section, f.name)
             # booleans and named choices carry no unit
             assert "[" in props[f.name]["description"] or props[f.name]["type"] in (
-                "boolean", "string")
+                "boolean", "string", ["boolean", "null"])
             assert (props[f.name]["type"] == "boolean") == (f.type in ("bool", bool)), f.name
 
 

@@ -49,7 +49,7 @@ def test_end_convergence_quick(tmp_path: Path) -> None:
 def test_compare_ensembles_quick(tmp_path: Path) -> None:
     out = tmp_path / "eq.json"
     _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
-    rec = json.loads(out.read_text())["variants"]["fast"]
+    rec = json.loads(out.read_text())["variants"]["fast_gap_normal_dt"]
     assert set(rec["charges"]) == {"q~1.0"} and rec["charges"]["q~1.0"]["populations"] == 4
     obs = rec["charges"]["q~1.0"]["observables"]
     assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
@@ -58,7 +58,8 @@ def test_compare_ensembles_quick(tmp_path: Path) -> None:
     assert isinstance(rec["passes"], bool) and rec["n_tests"] > 0
     # a rerun adds nothing and compares the same files
     _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
-    assert json.loads(out.read_text())["variants"]["fast"]["charges"] == rec["charges"]
+    again = json.loads(out.read_text())["variants"]["fast_gap_normal_dt"]
+    assert again["charges"] == rec["charges"]
 
 
 def test_compare_ensembles_statistics() -> None:

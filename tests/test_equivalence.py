@@ -18,8 +18,9 @@ def comparison():
     modes = {
         "paper": ("paper", ph.ContactParams()),
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
-        "fast": ("fast", ph.ContactParams()),
-        "fast_normal_dt": ("fast", ph.ContactParams(dt_normal_speed=True)),
+        # fast mode soft within the paper's freezing window, with the paper's step rule
+        "fast": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=False)),
+        "fast_normal_dt": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=True)),
     }
     return compare(library, 24, rng, modes)
 

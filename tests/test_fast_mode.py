@@ -27,7 +27,9 @@ def test_rutherford_orbit_integrated_entirely_in_a_rigid_phase() -> None:
     assert e1 == pytest.approx(e0, rel=1e-8)
 
 
-EXACT = ph.ContactParams(multipole_distance_factor=1e6)  # exact pairwise sum at any distance
+# exact pairwise sum at any distance, and the paper's step rule in both modes, so that only
+# the rigid phases differ
+EXACT = ph.ContactParams(multipole_distance_factor=1e6, dt_normal_speed=False)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -75,13 +77,33 @@ def test_multipoles_beyond_three_extents_perturb_grazing_dimer_collisions() -> N
 
 
 def test_fast_mode_conserves_linear_momentum_and_angular_momentum() -> None:
+    """With the paper's step rule (dt limited by |v_ij|, which includes rotation)."""
     rng = np.random.default_rng(4)
     for _ in range(4):
-        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=rng, mode="fast")
+        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=rng, mode="fast",
+                         params=ph.ContactParams(dt_normal_speed=False))  # fmt: skip
         s = res.stats
         assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
         L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
         assert np.linalg.norm(L1 - L0) <= 1e-6 * np.linalg.norm(L0)
+
+
+def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
+    """With fast mode's default step rule (the normal speed, physics.md section 5) spinning
+    pairs take larger steps, so the midpoint method's O(dt^2) angular momentum error is
+    larger (up to a few 1e-6 relative for these dimers); it must still fall with dt_max,
+    by more than 4x for 4x smaller steps (16x for a second-order error)."""
+    for seed in (4, 5, 6):
+        err = []
+        for dt_max in (1e-3, 2.5e-4):
+            res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111,
+                             rng=np.random.default_rng(seed), mode="fast",
+                             params=ph.ContactParams(dt_max=dt_max))  # fmt: skip
+            s = res.stats
+            assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
+            L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
+            err.append(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
+        assert err[0] < 1e-5 and err[1] < err[0] / 4, (seed, err)
 
 
 def test_fast_mode_reports_its_phases() -> None:
@@ -94,7 +116,7 @@ def test_fast_mode_reports_its_phases() -> None:
 
 
 def test_paper_thaw_window_hands_over_at_the_freezing_distance() -> None:
-    """With fast_paper_thaw (default) the agglomerates are soft inside 3 x the larger extent,
+    """With fast_paper_thaw the agglomerates are soft inside 3 x the larger extent,
     as with the paper's freezing, so for extended agglomerates the rigid approach ends
     earlier than with the switch gap alone."""
     gap = 1.0 - ph.static_overlap(1.0)
@@ -102,7 +124,7 @@ def test_paper_thaw_window_hands_over_at_the_freezing_distance() -> None:
     kw = dict(impact_parameter=0.0, mode="fast")
     base = ph.collide(chain, chain, 1.0, params=ph.ContactParams(fast_paper_thaw=False), **kw)
     base = base.stats
-    window = ph.collide(chain, chain, 1.0, **kw)
+    window = ph.collide(chain, chain, 1.0, params=ph.ContactParams(fast_paper_thaw=True), **kw)
     s = window.stats
     assert base["n_freeze"] >= 1 and s["n_freeze"] >= 1 and s["n_unfreeze"] >= 1
     # tip to tip at v = 1: the rigid approach ends at a CoM distance of 3 rho = 12 instead

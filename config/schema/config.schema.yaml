@@ -174,8 +174,8 @@ properties:
                    description: "Largest DEM step [tau]."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
                               description: "n_c, steps per contact time [1]."}
-          dt_normal_speed: {type: boolean, default: false,
-                            description: "dt from the normal speed of candidate pairs instead of |v_ij| (section 5)."}
+          dt_normal_speed: {type: [boolean, "null"], default: null,
+                            description: "dt from the normal speed of candidate pairs instead of |v_ij| (section 5); null - the mode's rule (paper - |v_ij|, fast - the normal speed)."}
           contact_time_coeff: {type: number, exclusiveMinimum: 0, default: 0.0179,
                                description: "t_c(g) = coeff g^(-exponent): coeff [tau at g = 1 d/tau]."}
           contact_time_exponent: {type: number, minimum: 0, default: 0.192,
@@ -207,8 +207,8 @@ properties:
                         description: "Fast mode - absolute tolerance of the rigid-body ODE [natural units]."}
           multipole_distance_factor: {type: number, minimum: 0, default: 3.0,
                                       description: "Rigid bodies beyond this x larger extent use multipoles [1]."}
-          fast_paper_thaw: {type: boolean, default: true,
-                            description: "Fast mode - also soft within the freezing distance."}
+          fast_paper_thaw: {type: boolean, default: false,
+                            description: "Fast mode - also soft within the freezing distance (the paper's window); default - soft only inside the switch gap."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
           freeze_distance_factor: {type: number, minimum: 1, default: 3.0,
