@@ -14,17 +14,17 @@ kmc:
   charges: [0.9, 1.0, 1.1]
   populations: 14
   n_dimers: 50             # N_A,init
-  t_end_yr: 10.0           # [yr], 1 yr = 1.33e10 tau
-  output_times_yr: 20      # every 0.5 yr
+  t_end_yr: 20.0           # [yr], 1 yr = 1.33e10 tau
+  output_times_yr: 40      # every 0.5 yr
   relative_velocity: oc07_intermediate
   backend: dem
-  collision_mode: fast     # statistically equivalent to `paper` (README "Collision modes")
+  collision_mode: fast     # populations equivalent to `paper` (README "Collision modes")
   checkpoint_every_collisions: 200
   checkpoint_every_seconds: 120.0
 analysis:
   seed: 2025
   bootstrap: 1000          # resamples over populations
-  mean_size_times: 200     # <M>(t) every 0.05 yr
+  mean_size_times: 200     # <M>(t) every 0.1 yr
   paper_comparison:
     t_early_yr: 5.0        # [yr] window of the early slope
   outcomes:                # outcome maps and kernel tables, bins [lo, hi)

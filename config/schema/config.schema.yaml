@@ -100,10 +100,11 @@ properties:
         enum: [paper, fast]
         default: fast
         description: >
-          Mode of the collision core: `fast` (adaptive rigid-body phases where the paper's
-          freezing has the agglomerates rigid, the resolved DEM elsewhere; statistically
-          equivalent to `paper`, see the README) or `paper` (the paper's method: resolved DEM
-          with freezing).
+          Mode of the collision core: `fast` (adaptive rigid-body phases while the
+          agglomerates are quiescent and farther apart than the switch gap, the resolved DEM
+          elsewhere; its populations cannot be told from paper mode's, see the README
+          "Population-level equivalence") or `paper` (the paper's method: resolved DEM with
+          freezing).
       checkpoint_every_collisions:
         type: integer
         minimum: 0
