@@ -1,12 +1,12 @@
 # Default laptop run (`make reproduce` or `snakemake --cores 2`): all three charges of the
-# paper, 14 populations of 50 dimers each, evolved to 10 yr with the fast collision mode
-# (same outcome statistics as the paper's method, README "Collision modes"; set
-# `collision_mode: paper` for the paper's method itself): about 13 minutes on 2 cores
-# (measured; see the README).  It shows the
-# early growth of the mean size and of the size distribution, the collision statistics and
-# the whole analysis chain; it is far too short and too small to reach the stationary state
-# (the paper's t* = 25-100 yr) or to resolve the exponential tail well, so its Table 2 is
-# not a reproduction.  The paper's scale is config/paper.yaml (a cluster).
+# paper, 14 populations of 50 dimers each, evolved to 20 yr with the fast collision mode
+# (its populations cannot be told from the paper's method's, README "Collision modes"; set
+# `collision_mode: paper` for the paper's method itself): about 12 minutes on 2 cores
+# (measured; see the README).  It shows the growth of the mean size and of the size
+# distribution, the collision statistics, the outcome maps, the structure of the grown
+# agglomerates and the whole analysis chain; it is too short and too small to reach the
+# stationary state (the paper's t* = 25-100 yr) or to resolve the exponential tail well, so
+# its Table 2 is not a reproduction.  The paper's scale is config/paper.yaml (a cluster).
 # Every key, with units and defaults: config/schema/config.schema.yaml.
 results: results
 kmc:
