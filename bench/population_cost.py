@@ -82,14 +82,11 @@ from scipy.integrate import trapezoid
 import pyhybrid as ph
 from pyhybrid import paper, plots
 from pyhybrid.agglomerate import Agglomerate
-from pyhybrid.collision import collide
 from pyhybrid.config import KMCConfig, load_config, parse_config
 from pyhybrid.core import core_build_hash
 from pyhybrid.errors import NoCollision
-from pyhybrid.kinetics import coulomb_cross_section, cross_section_radius
-from pyhybrid.kmc import YEAR_TAU, Outcome, Population, make_kernel, population_rng
+from pyhybrid.kmc import YEAR_TAU, DemBackend, Outcome, Population, make_kernel, population_rng
 from pyhybrid.outcomes import CLASSES
-from pyhybrid.params import ContactParams
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = ROOT / "config" / "paper.yaml"
@@ -173,15 +170,13 @@ def phase_steps(trace_t: np.ndarray, steps: int, every: int, t_fc: float, t_r: f
 
 @dataclass
 class RecordingBackend:
-    """The collision of :class:`pyhybrid.kmc.DemBackend` (same random numbers, same result)
-    that also records, per call, the core's statistics, the wall times of the call and the
+    """:class:`pyhybrid.kmc.DemBackend` (the same collision, the same random numbers) that
+    also records, per call, the core's statistics, the wall times of the call and the
     resolved steps per phase (from a trace every ``trace_every`` steps, :func:`phase_steps`).
 
     ``records`` gets one dict per call, NoCollision included (``status`` 1)."""
 
-    params: ContactParams
-    mode: str
-    cross_section_extent: str = "surface"
+    dem: DemBackend
     trace_every: int = 64
     name: str = "dem"
     records: list[dict[str, Any]] = field(default_factory=list)
@@ -194,20 +189,7 @@ class RecordingBackend:
                                "wall_rigid": 0.0, "phase_steps": np.zeros(3, np.int64),
                                "capped": 0}  # fmt: skip
         try:
-            b_imp = None
-            if self.cross_section_extent != "surface":
-                # as DemBackend: b = b_max sqrt(u) with the kernel's cross-section (section 7)
-                rho = cross_section_radius([a.extent, b.extent], self.cross_section_extent)
-                m_red = a.size * b.size / (a.size + b.size)
-                with np.errstate(over="ignore"):
-                    sigma = float(coulomb_cross_section(rho[0], rho[1], a.charge, b.charge,
-                                                        m_red, v))  # fmt: skip
-                if not sigma > 0.0:
-                    raise NoCollision(f"zero cross-section for charges {a.charge}, "
-                                      f"{b.charge} at v={v}")  # fmt: skip
-                b_imp = math.sqrt(sigma / math.pi) * math.sqrt(rng.random())
-            res = collide(a, b, v, rng=rng, impact_parameter=b_imp, params=self.params,
-                          mode=self.mode, trace_every=self.trace_every)  # fmt: skip
+            res = self.dem.run(a, b, v, rng, trace_every=self.trace_every)
         except NoCollision:
             rec["wall_backend"] = time.perf_counter() - t0
             self.records.append(rec)
@@ -253,8 +235,8 @@ def run_population(config: KMCConfig, charge: float, index: int, budget_s: float
     section 8), event by event, until ``config.t_end_yr`` or until ``budget_s`` seconds of
     wall time have passed (checked between events, so the last collision may overshoot)."""
     charge = config.check_run(charge, index)
-    backend = RecordingBackend(config.contact, config.collision_mode,
-                               config.cross_section_extent, trace_every)  # fmt: skip
+    backend = RecordingBackend(DemBackend(config.contact, config.collision_mode,
+                                          config.cross_section_extent), trace_every)  # fmt: skip
     t0 = time.perf_counter()
     rng = population_rng(config.seed, charge, index)
     times = [t * YEAR_TAU for t in config.output_times_yr]

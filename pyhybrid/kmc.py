@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from . import io as hio
 from .agglomerate import Agglomerate, dimer
-from .collision import collide, random_rotation
+from .collision import CollisionResult, collide, random_rotation
 from .config import KMCConfig, charge_key
 from .errors import HybridError, NoCollision
 from .kinetics import (
@@ -297,8 +297,10 @@ class DemBackend:
     cross_section_extent: str = "surface"
     name: str = "dem"
 
-    def __call__(self, a: Agglomerate, b: Agglomerate, v: float,
-                 rng: np.random.Generator) -> Outcome:  # fmt: skip
+    def run(self, a: Agglomerate, b: Agglomerate, v: float, rng: np.random.Generator, *,
+            trace_every: int = 0) -> CollisionResult:  # fmt: skip
+        """The collision itself, with the energy trace every ``trace_every`` steps if asked
+        (the trace does not change the collision)."""
         b_imp = None
         if self.cross_section_extent != "surface":
             # b = b_max sqrt(u) with the kernel's cross-section (section 7), drawn before the
@@ -310,8 +312,12 @@ class DemBackend:
             if not sigma > 0.0:
                 raise NoCollision(f"zero cross-section for charges {a.charge}, {b.charge} at v={v}")
             b_imp = math.sqrt(sigma / math.pi) * math.sqrt(rng.random())
-        res = collide(a, b, v, rng=rng, impact_parameter=b_imp, params=self.params,
-                      mode=self.mode)  # fmt: skip
+        return collide(a, b, v, rng=rng, impact_parameter=b_imp, params=self.params,
+                       mode=self.mode, trace_every=trace_every)  # fmt: skip
+
+    def __call__(self, a: Agglomerate, b: Agglomerate, v: float,
+                 rng: np.random.Generator) -> Outcome:  # fmt: skip
+        res = self.run(a, b, v, rng)
         return Outcome(res.fragments, res.stats)
 
 

@@ -105,3 +105,21 @@ def test_population_cost_quick(tmp_path: Path) -> None:
     assert rec["figures"]["paper"] == str(fig)
     for path in rec["figures"].values():
         assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_population_cost_records_the_same_collision() -> None:
+    """The recording backend of population_cost.py traces the core but collides exactly as
+    the KMC's DemBackend does (same random numbers, bitwise the same fragments)."""
+    import pyhybrid as ph
+    from pyhybrid.kmc import DemBackend
+
+    mod = runpy.run_path(str(BENCH / "population_cost.py"), run_name="population_cost")
+    dem = DemBackend(ph.ContactParams(), "fast")
+    rec = mod["RecordingBackend"](dem, trace_every=16)
+    a, b = ph.dimer(1.0), ph.dimer(1.0)
+    out = [backend(a, b, 1.2, np.random.default_rng(3)) for backend in (dem, rec)]
+    for fa, fb in zip(out[0].fragments, out[1].fragments, strict=True):
+        assert np.array_equal(fa.positions, fb.positions)
+        assert np.array_equal(fa.velocities, fb.velocities)
+    (r,) = rec.records
+    assert r["status"] == 0 and int(np.sum(r["phase_steps"])) == r["steps"] > 0
