@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import pyhybrid as ph
 from pyhybrid import outcomes as oc
-from pyhybrid.io import WALL_CLOCK_COLUMNS
+from pyhybrid.io import FORMAT_VERSION, WALL_CLOCK_COLUMNS
 from pyhybrid.kmc import (
     ConstantKernel,
     Outcome,
@@ -249,7 +249,7 @@ def test_classes_in_the_population_file(tmp_path):
     counts = oc.class_counts(backend.expected)
     assert rec.outcome_counts() == counts
     assert {k: rec.attrs[f"n_{k}"] for k in counts} == counts
-    assert rec.attrs["format_version"] >= 2
+    assert rec.attrs["format_version"] == FORMAT_VERSION == 3
     with h5py.File(out, "r") as f:
         assert f["events/outcome_class"].dtype == np.int8
         names = f["events/outcome_class"].attrs["classes"]
