@@ -287,3 +287,16 @@ def test_structure_figure_is_written(tmp_path):
     assert Image.open(out).format == "PNG" and out.stat().st_size > 5000
     with pytest.raises(ValueError, match="no structure tables"):
         plots.structure_figure({}, {}, [out])
+
+
+def test_binding_energy_is_minus_the_cores_coulomb_energy():
+    """The analysis value and the DEM core's Coulomb energy (physics.md section 4, the exact
+    pairwise sum of hyb_energies) are the same quantity computed twice: they must agree."""
+    from pyhybrid import core
+    from pyhybrid.aggregation import ballistic_agglomerate
+
+    agg = ballistic_agglomerate(30, 1.1, np.random.default_rng(2))
+    z = np.zeros_like(agg.positions)
+    e = core.energies(ph.ContactParams(), core.State.make(agg.positions, z, z, agg.charges))
+    assert st.coulomb_binding_energy(agg.positions, agg.charges) == pytest.approx(
+        -e["coulomb"], rel=1e-12)
