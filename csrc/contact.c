@@ -149,3 +149,163 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
     }
     return xi;
 }
+
+/* One C-SDS slider on scalars, branch-free (stick and slip both computed, then selected), so
+ * that hyb_contacts_eval's loop vectorises.  Same operations in the same order as
+ * slider_continuous: the selected values are bitwise the same. */
+static inline void slider3_select(double k, double gamma, double f_c, double x0, double x1,
+                                  double x2, double v0, double v1, double v2, double *r0,
+                                  double *r1, double *r2, double *d0, double *d1, double *d2) {
+    double t0 = k * x0 + gamma * v0, t1 = k * x1 + gamma * v1, t2 = k * x2 + gamma * v2;
+    double m = sqrt(t0 * t0 + t1 * t1 + t2 * t2);
+    int stick = m <= f_c;
+    double s = f_c / m;
+    double e0 = s * t0, e1 = s * t1, e2 = s * t2;
+    *r0 = stick ? -t0 : -e0;
+    *r1 = stick ? -t1 : -e1;
+    *r2 = stick ? -t2 : -e2;
+    *d0 = stick ? v0 : (e0 - k * x0) / gamma;
+    *d1 = stick ? v1 : (e1 - k * x1) / gamma;
+    *d2 = stick ? v2 : (e2 - k * x2) / gamma;
+}
+
+static inline void slider1_select(double k, double gamma, double f_c, double x0, double v0,
+                                  double *r0, double *d0) {
+    double t0 = k * x0 + gamma * v0;
+    double m = sqrt(t0 * t0);
+    int stick = m <= f_c;
+    double e0 = f_c / m * t0;
+    *r0 = stick ? -t0 : -e0;
+    *d0 = stick ? v0 : (e0 - k * x0) / gamma;
+}
+
+/* Scratch blocks of hyb_contacts_eval (HYB_CONTACT_SCRATCH blocks of `stride` doubles). */
+enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, S1 = S0 + 1, S6 = S0 + 6,
+       E0, VM0 = E0 + HYB_SPRING_LEN, FN = VM0 + HYB_SPRING_LEN, OUT0, N_BLOCKS = OUT0 + 10 };
+_Static_assert(N_BLOCKS == HYB_CONTACT_SCRATCH, "scratch blocks of hyb_contacts_eval");
+
+/* The laws of hyb_contact_pair on contiguous arrays of pairs: no gathers, no branches. */
+__attribute__((target_clones("avx512f", "avx2", "default")))
+static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int stride) {
+    const double k_n = p->k_n, g_n = p->gamma_n, k_t = p->k_t, g_t = p->gamma_t,
+                 k_r = p->k_r, g_r = p->gamma_r, k_s = p->k_s, g_s = p->gamma_s;
+    const double mu_t = p->mu_t, mu_r = p->mu_r, mu_s = p->mu_s, l_s = p->torsion_length,
+                 R_r = p->rolling_radius;
+#define B(k) (b + (size_t)(k) * (size_t)stride)
+    const double *restrict rx = B(R0), *restrict ry = B(R1), *restrict rz = B(R2);
+    const double *restrict ux = B(V0), *restrict uy = B(V1), *restrict uz = B(V2);
+    const double *restrict ix = B(WI0), *restrict iy = B(WI1), *restrict iz = B(WI2);
+    const double *restrict jx = B(WJ0), *restrict jy = B(WJ1), *restrict jz = B(WJ2);
+    const double *restrict q0 = B(S0), *restrict q1 = B(S0 + 1), *restrict q2 = B(S0 + 2),
+                           *restrict q3 = B(S0 + 3), *restrict q4 = B(S0 + 4),
+                           *restrict q5 = B(S0 + 5), *restrict q6 = B(S0 + 6);
+    double *restrict e0 = B(E0), *restrict e1 = B(E0 + 1), *restrict e2 = B(E0 + 2),
+                     *restrict e3 = B(E0 + 3), *restrict e4 = B(E0 + 4), *restrict e5 = B(E0 + 5),
+                     *restrict e6 = B(E0 + 6);
+    double *restrict m0 = B(VM0), *restrict m1 = B(VM0 + 1), *restrict m2 = B(VM0 + 2),
+                     *restrict m3 = B(VM0 + 3), *restrict m4 = B(VM0 + 4),
+                     *restrict m5 = B(VM0 + 5), *restrict m6 = B(VM0 + 6);
+    double *restrict fn = B(FN);
+    double *restrict Fx = B(OUT0), *restrict Fy = B(OUT0 + 1), *restrict Fz = B(OUT0 + 2);
+    double *restrict Tix = B(OUT0 + 3), *restrict Tiy = B(OUT0 + 4), *restrict Tiz = B(OUT0 + 5);
+    double *restrict Tjx = B(OUT0 + 6), *restrict Tjy = B(OUT0 + 7), *restrict Tjz = B(OUT0 + 8);
+    double *restrict XI = B(OUT0 + 9);
+#undef B
+#pragma omp simd
+    for (int c = 0; c < nc; c++) {
+        const double r0 = rx[c], r1 = ry[c], r2 = rz[c], v0 = ux[c], v1 = uy[c], v2 = uz[c];
+        const double r = sqrt(r0 * r0 + r1 * r1 + r2 * r2);
+        const double xi = 1.0 - r;
+        const int on = xi > 0.0;
+        const double inv_r = 1.0 / r;
+        const double n0 = r0 * inv_r, n1 = r1 * inv_r, n2 = r2 * inv_r;
+        const double vn = v0 * n0 + v1 * n1 + v2 * n2;
+        double f_n = sqrt(HYB_R_EFF * xi) * (k_n * xi - g_n * HYB_M_EFF * vn);
+        f_n = f_n < 0.0 ? 0.0 : f_n;
+        const double a = HYB_R - 0.5 * xi;
+        const double s0 = a * (ix[c] + jx[c]), s1 = a * (iy[c] + jy[c]), s2 = a * (iz[c] + jz[c]);
+        const double c0 = n1 * s2 - n2 * s1, c1 = n2 * s0 - n0 * s2, c2 = n0 * s1 - n1 * s0;
+        const double vt0 = v0 - n0 * vn + c0, vt1 = v1 - n1 * vn + c1, vt2 = v2 - n2 * vn + c2;
+        const double d0 = ix[c] - jx[c], d1 = iy[c] - jy[c], d2 = iz[c] - jz[c];
+        const double vr0 = (d1 * n2 - d2 * n1) * R_r, vr1 = (d2 * n0 - d0 * n2) * R_r,
+                     vr2 = (d0 * n1 - d1 * n0) * R_r;
+        const double ws = n0 * d0 + n1 * d1 + n2 * d2;
+        const double x0 = q0[c], x1 = q1[c], x2 = q2[c], x3 = q3[c], x4 = q4[c], x5 = q5[c],
+                     x6 = q6[c];
+        double ft0, ft1, ft2, fr0, fr1, fr2, ts, g0, g1, g2, g3, g4, g5, g6;
+        slider3_select(k_t, g_t, mu_t * f_n, x0, x1, x2, vt0, vt1, vt2, &ft0, &ft1, &ft2, &g0,
+                       &g1, &g2);
+        slider3_select(k_r, g_r, mu_r * f_n, x3, x4, x5, vr0, vr1, vr2, &fr0, &fr1, &fr2, &g3,
+                       &g4, &g5);
+        slider1_select(k_s, g_s, mu_s * f_n * l_s, x6, ws, &ts, &g6);
+        /* keep the springs in the rotating tangent plane: d(xi.n)/dt = 0 */
+        const double ct = (x0 * v0 + x1 * v1 + x2 * v2) * inv_r;
+        const double cr = (x3 * v0 + x4 * v1 + x5 * v2) * inv_r;
+        e0[c] = on ? g0 - ct * n0 : 0.0;
+        e1[c] = on ? g1 - ct * n1 : 0.0;
+        e2[c] = on ? g2 - ct * n2 : 0.0;
+        e3[c] = on ? g3 - cr * n0 : 0.0;
+        e4[c] = on ? g4 - cr * n1 : 0.0;
+        e5[c] = on ? g5 - cr * n2 : 0.0;
+        e6[c] = on ? g6 : 0.0;
+        m0[c] = on ? vt0 : 0.0;
+        m1[c] = on ? vt1 : 0.0;
+        m2[c] = on ? vt2 : 0.0;
+        m3[c] = on ? vr0 : 0.0;
+        m4[c] = on ? vr1 : 0.0;
+        m5[c] = on ? vr2 : 0.0;
+        m6[c] = on ? ws : 0.0;
+        fn[c] = on ? f_n : 0.0;
+        /* forces and torques (section 3, "Application") */
+        const double xt0 = n1 * ft2 - n2 * ft1, xt1 = n2 * ft0 - n0 * ft2, xt2 = n0 * ft1 - n1 * ft0;
+        const double xr0 = n1 * fr2 - n2 * fr1, xr1 = n2 * fr0 - n0 * fr2, xr2 = n0 * fr1 - n1 * fr0;
+        const double cm0 = -a * xt0, cm1 = -a * xt1, cm2 = -a * xt2;
+        const double ro0 = R_r * xr0, ro1 = R_r * xr1, ro2 = R_r * xr2;
+        const double tw0 = ts * n0, tw1 = ts * n1, tw2 = ts * n2;
+        Fx[c] = on ? f_n * n0 + ft0 : 0.0;
+        Fy[c] = on ? f_n * n1 + ft1 : 0.0;
+        Fz[c] = on ? f_n * n2 + ft2 : 0.0;
+        Tix[c] = on ? cm0 + ro0 + tw0 : 0.0;
+        Tiy[c] = on ? cm1 + ro1 + tw1 : 0.0;
+        Tiz[c] = on ? cm2 + ro2 + tw2 : 0.0;
+        Tjx[c] = on ? cm0 - ro0 - tw0 : 0.0;
+        Tjy[c] = on ? cm1 - ro1 - tw1 : 0.0;
+        Tjz[c] = on ? cm2 - ro2 - tw2 : 0.0;
+        XI[c] = xi;
+    }
+}
+
+void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
+                       const double *u, const double *sp, double *dsp, double *vmid,
+                       double *fnmid, double *b, int stride, const double **out) {
+    const double *x = u, *y = u + n, *z = u + 2 * n, *vx = u + 3 * n, *vy = u + 4 * n,
+                 *vz = u + 5 * n, *wx = u + 6 * n, *wy = u + 7 * n, *wz = u + 8 * n;
+    double *blk[N_BLOCKS];
+    for (int k = 0; k < N_BLOCKS; k++) blk[k] = b + (size_t)k * (size_t)stride;
+    for (int c = 0; c < nc; c++) { /* gather the pairs into contiguous blocks */
+        const int i = ci[c], j = cj[c];
+        blk[R0][c] = x[i] - x[j];
+        blk[R1][c] = y[i] - y[j];
+        blk[R2][c] = z[i] - z[j];
+        blk[V0][c] = vx[i] - vx[j];
+        blk[V1][c] = vy[i] - vy[j];
+        blk[V2][c] = vz[i] - vz[j];
+        blk[WI0][c] = wx[i];
+        blk[WI1][c] = wy[i];
+        blk[WI2][c] = wz[i];
+        blk[WJ0][c] = wx[j];
+        blk[WJ1][c] = wy[j];
+        blk[WJ2][c] = wz[j];
+        for (int q = 0; q < HYB_SPRING_LEN; q++)
+            blk[S0 + q][c] = sp[(size_t)c * HYB_SPRING_LEN + q];
+    }
+    contacts_kernel(p, nc, b, stride);
+    for (int c = 0; c < nc; c++) { /* back to the per-contact layout of the springs */
+        for (int q = 0; q < HYB_SPRING_LEN; q++) {
+            dsp[(size_t)c * HYB_SPRING_LEN + q] = blk[E0 + q][c];
+            vmid[(size_t)c * HYB_SPRING_LEN + q] = blk[VM0 + q][c];
+        }
+        fnmid[c] = blk[FN][c];
+    }
+    *out = blk[OUT0];
+}

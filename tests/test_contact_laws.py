@@ -109,6 +109,60 @@ def test_contact_forces_obey_newton_and_total_torque_vanishes(classic: bool) -> 
     assert loaded >= 5
 
 
+def _spring_rates_reference(params: ph.ContactParams,
+                            st: core.State) -> tuple[np.ndarray, int, int]:  # fmt: skip
+    """C-SDS spring rates of every listed pair from physics.md section 3, in Python, each
+    slider through the core's scalar hyb_slider; zero for pairs that do not touch.  Also
+    the numbers of sliding springs that stick and that slip."""
+    out = np.zeros_like(st.springs)
+    stick = slip = 0
+    for c, (i, j) in enumerate(st.pairs):
+        r_ij, v_ij = st.pos[i] - st.pos[j], st.vel[i] - st.vel[j]
+        r = np.linalg.norm(r_ij)
+        xi = 1.0 - r
+        if not xi > 0:
+            continue
+        n = r_ij / r
+        vn = v_ij @ n
+        f_n = max(0.0, np.sqrt(0.25 * xi) * (params.k_n * xi - params.gamma_n * 0.5 * vn))
+        a = 0.5 - 0.5 * xi
+        v_t = v_ij - n * vn + np.cross(n, a * (st.omega[i] + st.omega[j]))
+        wd = st.omega[i] - st.omega[j]
+        v_r = params.rolling_radius * np.cross(wd, n)
+        s = st.springs[c]
+        _, d_t = core.slider(params.k_t, params.gamma_t, params.mu_t * f_n, s[:3], v_t)
+        sticks = np.linalg.norm(params.k_t * s[:3] + params.gamma_t * v_t) <= params.mu_t * f_n
+        stick, slip = stick + sticks, slip + (not sticks)
+        _, d_r = core.slider(params.k_r, params.gamma_r, params.mu_r * f_n, s[3:6], v_r)
+        f_s = params.mu_s * f_n * params.torsion_length
+        _, d_s = core.slider(params.k_s, params.gamma_s, f_s, s[6:], [n @ wd])
+        out[c, :3] = d_t - (s[:3] @ v_ij) / r * n  # kept in the rotating tangent plane
+        out[c, 3:6] = d_r - (s[3:6] @ v_ij) / r * n
+        out[c, 6] = d_s[0]
+    return out, stick, slip
+
+
+def test_all_pairs_contact_kernel_matches_the_single_pair_laws() -> None:
+    """The C-SDS contact laws run vectorised over all pairs (contact.c): their forces and
+    torques are bitwise those of the single-pair path (the classic-SDS run gives the same
+    reactions, section 3), and the spring rates match section 3 evaluated pair by pair.
+    Stick and slip, loaded, clamped and separated pairs all occur."""
+    rng = np.random.default_rng(11)
+    st = _random_contact_state(rng, 40)
+    st.springs[:] = rng.normal(scale=rng.choice([1e-5, 1e-3, 1e-1], (40, 1)), size=(40, 7))
+    st.pos[1::2][:4] += 0.01 * (st.pos[1::2][:4] - st.pos[::2][:4])  # 4 pairs apart
+    st.vel[40:] *= 1e-3  # slow pairs stick, fast ones slip
+    st.omega[40:] *= 1e-3
+    params = ph.ContactParams()
+    F, T, ds = core.forces(params, st)
+    F_c, T_c, _ = core.forces(ph.ContactParams(classic_sds=True), st)
+    assert np.array_equal(F, F_c) and np.array_equal(T, T_c)
+    ref, stick, slip = _spring_rates_reference(params, st)
+    assert np.allclose(ds, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert np.all(ds[:4] == 0.0) and np.all(ref[:4] == 0.0)
+    assert stick >= 5 and slip >= 5
+
+
 def test_coulomb_force_is_the_pairwise_inverse_square_law() -> None:
     rng = np.random.default_rng(3)
     pos = rng.uniform(-5, 5, size=(12, 3))
