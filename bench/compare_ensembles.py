@@ -56,14 +56,19 @@ import pyhybrid as ph
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_gap_normal_dt`` is fast mode with its defaults (the KMC default), ``fast`` the
-#: fast mode soft within the paper's freezing window with the paper's step rule.
+#: ``fast_dt2`` is fast mode with its defaults (the KMC default: switch gap, normal-speed
+#: step rule, fast_dt_factor 2), ``fast_gap_normal_dt`` the default before it (largest step
+#: dt_max), ``fast`` the fast mode soft within the paper's freezing window with the paper's
+#: step rule (the first default).
+_DT1 = {"fast_dt_factor": 1.0}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
-    "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False}),
-    "fast_normal_dt": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": True}),
-    "fast_gap": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": False}),
-    "fast_gap_normal_dt": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True}),
+    "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
+    "fast_normal_dt": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": True, **_DT1}),
+    "fast_gap": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": False, **_DT1}),
+    "fast_gap_normal_dt": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True, **_DT1}),
+    "fast_dt2": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
+                          "fast_dt_factor": 2.0}),  # fmt: skip
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power
@@ -339,7 +344,7 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("--jobs", type=int, default=1, help="populations run in parallel")
     st.add_argument("--no-run", action="store_true", help="compare what is there")
     st.add_argument("--quick", action="store_true",
-                    help="4 populations of 12 dimers to 1 yr, variant fast_gap_normal_dt")
+                    help="4 populations of 12 dimers to 1 yr, variant fast_dt2")
     st.add_argument("--seed", type=int, default=1, help="bootstrap and permutation seed")
     st.add_argument("--json", help="write the comparison here")
     cp = sub.add_parser("compare", help="compare two results directories")
@@ -365,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
         over: dict[str, Any] = {"populations": args.populations}
         if args.quick:
             over.update(n_dimers=12, t_end_yr=1.0, populations=4, output_times_yr=4)
-            args.variants = ["fast_gap_normal_dt"]
+            args.variants = ["fast_dt2"]
         if args.charges:
             over["charges"] = args.charges
         elif args.quick:

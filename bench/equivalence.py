@@ -55,12 +55,16 @@ def main(argv: list[str] | None = None) -> int:
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         # fast mode, soft where paper mode is (within the freezing distance)
-        "fast": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=False)),
-        "fast_normal_dt": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=True)),
+        "fast": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=False,
+                                          fast_dt_factor=1.0)),  # fmt: skip
+        "fast_normal_dt": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=True,
+                                                    fast_dt_factor=1.0)),  # fmt: skip
         # fast mode soft only inside the switch gap
-        "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=False)),
-        # the KMC default (ContactParams() in fast mode)
-        "fast_gap_normal_dt": ("fast", p),
+        "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=False,
+                                              fast_dt_factor=1.0)),  # fmt: skip
+        "fast_gap_normal_dt": ("fast", ph.ContactParams(fast_dt_factor=1.0)),
+        # the KMC default (ContactParams() in fast mode: largest step 2 x dt_max)
+        "fast_dt2": ("fast", p),
     }
 
     def progress(k: int) -> None:

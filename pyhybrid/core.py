@@ -92,6 +92,8 @@ def params_struct(params: ContactParams, mode: str = "paper") -> Any:
             p.tc_coeff = float(value)
         elif name == "end_rule":
             p.end_rule = END_RULES[str(value)]
+        elif name == "fast_dt_factor":
+            continue  # folded into dt_max by resolved()
         elif name == "steps_per_contact":
             p.steps_per_contact = float(value)
         elif isinstance(value, bool) or name == "min_freeze_size":

@@ -32,6 +32,7 @@ _POSITIVE = frozenset(
 )
 _LOWER = {
     "steps_per_contact": 1.0,
+    "fast_dt_factor": 1.0,
     "d_init_factor": 2.0,
     "end_factor": 1.0,
     "freeze_gap_factor": 1.0,
@@ -53,6 +54,11 @@ class ContactParams:
     rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
+    fast_dt_factor : fast mode: the largest DEM step is fast_dt_factor * dt_max (>= 1;
+        paper mode always uses dt_max), within the sliders' stability bound (1.7e-3 tau
+        with Table 1, which caps the default 2).  Every contact oscillation of Table 1
+        (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts keep
+        their n_c steps per contact time (README "Collision modes").
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the
@@ -112,6 +118,7 @@ class ContactParams:
     rolling_radius: float = 0.25
     torsion_length: float = 1.0
     dt_max: float = 1e-3
+    fast_dt_factor: float = 2.0
     steps_per_contact: float = 50.0
     dt_normal_speed: bool | None = None
     contact_time_coeff: float = 0.0179
@@ -165,10 +172,14 @@ class ContactParams:
 
     def resolved(self, mode: str) -> ContactParams:
         """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
-        becomes False in paper mode (the paper's step rule) and True in fast mode."""
-        if self.dt_normal_speed is not None:
-            return self
-        return replace(self, dt_normal_speed=mode == "fast")
+        becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
+        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1)."""
+        out = self
+        if self.dt_normal_speed is None:
+            out = replace(out, dt_normal_speed=mode == "fast")
+        if mode == "fast" and self.fast_dt_factor != 1.0:
+            out = replace(out, dt_max=self.fast_dt_factor * self.dt_max, fast_dt_factor=1.0)
+        return out
 
     def as_dict(self) -> dict[str, float | bool | str | None]:
         """The parameters as a plain dict (for provenance in output files)."""

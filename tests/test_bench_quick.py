@@ -49,7 +49,7 @@ def test_end_convergence_quick(tmp_path: Path) -> None:
 def test_compare_ensembles_quick(tmp_path: Path) -> None:
     out = tmp_path / "eq.json"
     _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
-    rec = json.loads(out.read_text())["variants"]["fast_gap_normal_dt"]
+    rec = json.loads(out.read_text())["variants"]["fast_dt2"]
     assert set(rec["charges"]) == {"q~1.0"} and rec["charges"]["q~1.0"]["populations"] == 4
     obs = rec["charges"]["q~1.0"]["observables"]
     assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
@@ -58,7 +58,7 @@ def test_compare_ensembles_quick(tmp_path: Path) -> None:
     assert isinstance(rec["passes"], bool) and rec["n_tests"] > 0
     # a rerun adds nothing and compares the same files
     _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
-    again = json.loads(out.read_text())["variants"]["fast_gap_normal_dt"]
+    again = json.loads(out.read_text())["variants"]["fast_dt2"]
     assert again["charges"] == rec["charges"]
 
 
@@ -123,3 +123,15 @@ def test_population_cost_records_the_same_collision() -> None:
         assert np.array_equal(fa.velocities, fb.velocities)
     (r,) = rec.records
     assert r["status"] == 0 and int(np.sum(r["phase_steps"])) == r["steps"] > 0
+
+
+def test_replay_collisions_quick(tmp_path: Path) -> None:
+    out = tmp_path / "replay.json"
+    _run("replay_collisions.py", "--quick", "--modes", "fast", "paper", "--json", str(out))
+    rec = json.loads(out.read_text())
+    assert [r["mode"] for r in rec["rows"]] == ["fast", "paper"]
+    for r in rec["rows"]:
+        assert r["collisions"] == 4 and 0 <= r["ran_dem"] <= 4 and len(r["digest"]) == 40
+    # the same collisions give the same digest: the replay is deterministic
+    _run("replay_collisions.py", "--quick", "--modes", "fast", "--json", str(out))
+    assert json.loads(out.read_text())["rows"][0]["digest"] == rec["rows"][0]["digest"]

@@ -89,20 +89,24 @@ def test_fast_mode_conserves_linear_momentum_and_angular_momentum() -> None:
 
 
 def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
-    """With fast mode's default step rule (the normal speed, physics.md section 5) spinning
-    pairs take larger steps, so the midpoint method's O(dt^2) angular momentum error is
-    larger (up to a few 1e-6 relative for these dimers); it must still fall with dt_max,
-    by more than 4x for 4x smaller steps (16x for a second-order error)."""
+    """With fast mode's default step rule (the normal speed, physics.md section 5, and the
+    largest step fast_dt_factor x dt_max) spinning pairs take larger steps, so the midpoint
+    method's O(dt^2) angular momentum error is larger (up to a few 1e-6 relative for these
+    dimers); it must still fall with the step, by more than 4x for 4x smaller steps (16x
+    for a second-order error; fast_dt_factor 1, so that dt_max is the largest step)."""
+
+    def error(seed: int, params: ph.ContactParams) -> float:
+        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
+                         mode="fast", params=params)  # fmt: skip
+        s = res.stats
+        assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
+        L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
+        return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
+
     for seed in (4, 5, 6):
-        err = []
-        for dt_max in (1e-3, 2.5e-4):
-            res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111,
-                             rng=np.random.default_rng(seed), mode="fast",
-                             params=ph.ContactParams(dt_max=dt_max))  # fmt: skip
-            s = res.stats
-            assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
-            L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
-            err.append(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
+        assert error(seed, ph.ContactParams()) < 1e-5
+        err = [error(seed, ph.ContactParams(dt_max=dt_max, fast_dt_factor=1.0))
+               for dt_max in (1e-3, 2.5e-4)]  # fmt: skip
         assert err[0] < 1e-5 and err[1] < err[0] / 4, (seed, err)
 
 

@@ -48,7 +48,11 @@ def test_dem_population_end_to_end(tmp_path):
     rec = ph.read_population(out)
     ev = rec.events
     assert len(ev) >= 5 and set(ev.status) == {0}, "expected a few real collisions"
-    assert np.all(ev.steps > 0) and np.all(ev.simulated_time > 0) and np.all(ev.wall_time > 0)
+    # fast mode: a pass-by that never comes within the switch gap is rigid throughout (no
+    # resolved DEM step); every collision in which the bodies touch runs the DEM
+    touched = ev.touched.astype(bool)
+    assert np.all(ev.steps[touched] > 0) and np.all(ev.steps >= 0) and touched.sum() >= 3
+    assert np.all(ev.simulated_time > 0) and np.all(ev.wall_time > 0)
     assert np.all(ev.impact_parameter >= 0) and np.all(np.isfinite(ev.energy_dissipated))
     dimers = (ev.size_i == 2) & (ev.size_j == 2)
     assert np.allclose(ev.v[dimers], 1.111, atol=1e-3)  # physics.md section 8

@@ -114,3 +114,30 @@ def test_slip_relaxation_is_stable_below_two_gamma_over_k(factor: float) -> None
         xi = xi + dt * d2
     err = abs(xi[0] - f_c / k)
     assert (err < 1e-9) == (factor < 1.0)
+
+
+def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
+    """Fast mode's largest step is fast_dt_factor x dt_max, paper mode's dt_max (section 5)."""
+    p = ph.ContactParams()
+    assert p.fast_dt_factor == 2.0
+    assert p.resolved("fast").dt_max == 2.0 * p.dt_max
+    assert p.resolved("paper").dt_max == p.dt_max
+    assert p.resolved("fast").resolved("fast") == p.resolved("fast")  # applied once
+    a, b = ph.monomer(1.0, +1), ph.monomer(1.0, -1)
+    largest = {}
+    for mode, factor in (("paper", 2.0), ("fast", 2.0), ("fast", 1.0), ("fast", 1.5)):
+        res = ph.collide(a, b, 0.3, params=ph.ContactParams(fast_dt_factor=factor), mode=mode,
+                         trace_every=1)  # fmt: skip
+        assert len(res.fragments) == 1  # they stick
+        largest[mode, factor] = res.trace.dt.iloc[1:].max()
+    # the approach without candidate pairs runs at the largest step
+    assert largest["paper", 2.0] == p.dt_max
+    assert largest["fast", 1.0] == p.dt_max
+    assert largest["fast", 1.5] == 1.5 * p.dt_max
+    # at 2: capped by the sliders' stability bound, 0.5 / (rolling dashpot rate
+    # gamma_r R_r^2 / I_eff) = 1.67e-3 tau with Table 1 (test_stiff_sliders_get_a_stable_step)
+    bound = 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)
+    assert bound < 2.0 * p.dt_max
+    assert largest["fast", 2.0] == bound
+    with pytest.raises(ValueError, match="fast_dt_factor"):
+        ph.ContactParams(fast_dt_factor=0.5)

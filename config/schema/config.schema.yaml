@@ -173,6 +173,8 @@ properties:
                            description: "Length l_s of the torsion limit mu_s F_n l_s [d]."}
           dt_max: {type: number, exclusiveMinimum: 0, default: 0.001,
                    description: "Largest DEM step [tau]."}
+          fast_dt_factor: {type: number, minimum: 1, default: 2.0,
+                           description: "Fast mode - largest DEM step fast_dt_factor x dt_max [1]; paper mode always dt_max."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
                               description: "n_c, steps per contact time [1]."}
           dt_normal_speed: {type: [boolean, "null"], default: null,

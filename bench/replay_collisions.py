@@ -1,0 +1,179 @@
+"""Replay collisions between the agglomerates of a grown population (a benchmark, not a test).
+
+The agglomerates of the late stages of a run decide what a whole population costs (README
+"Cost of a whole population"): relaxed, fractal, tens to hundreds of particles.  This draws
+``--collisions`` pairs from the final state of a population file with the KMC's own pair
+probabilities Gamma_ij / Gamma (physics.md section 8, from the configuration stored in the
+file), each with its rms speed v_ij and its own random numbers for the impact parameter and
+the orientations (section 7), and runs every collision in each ``--modes`` in turn.  It
+prints, per mode: collisions that ran the DEM, resolved steps, resolved wall time and its
+cost per step [us] (the core's own clock), the wall time of the whole calls, and the mean
+N_DEM weighted by steps; then the ratio of the modes measured in the same run; and a SHA-1
+digest of every collision's outcome (fragment sizes, steps, final positions and velocities).
+Two builds give the same digest exactly when they compute bitwise the same collisions,
+which is how a change meant to be bitwise neutral is checked.
+
+Without a file (``--quick``, or ``--generate N T``) it first evolves a small population of N
+dimers to T yr in fast mode (``config/config.yaml`` otherwise).
+
+    python bench/replay_collisions.py results/q~1.1/pop~0.h5 --collisions 40
+    python bench/replay_collisions.py --generate 50 30 --charge 1.1 --modes fast paper
+    python bench/replay_collisions.py --quick --json replay.json
+
+Nothing is asserted about timings.  The machine's load shows in every number: run it alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import hashlib
+import json
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import pyhybrid as ph
+from pyhybrid.agglomerate import Agglomerate
+from pyhybrid.config import parse_config
+from pyhybrid.errors import NoCollision
+from pyhybrid.kinetics import representative_volume
+from pyhybrid.kmc import DemBackend, Props, make_kernel
+
+ROOT = Path(__file__).resolve().parent.parent
+MODES = ("fast", "paper")
+
+
+def draw_pairs(aggs: list[Agglomerate], config: ph.KMCConfig, k: int,
+               rng: np.random.Generator) -> list[tuple[int, int, float]]:  # fmt: skip
+    """``k`` pairs (i < j) drawn with probability Gamma_ij / Gamma, with their rms speeds
+    v_ij [d/tau] (section 8; the volume only scales Gamma and does not matter here)."""
+    kernel = make_kernel(config)
+    props = Props.of(aggs, config.gas)
+    n = len(aggs)
+    volume = representative_volume(int(props.size.sum()), config.gas)
+    rates = np.triu(kernel.rates(props, props, volume), 1)
+    speed = kernel.speed(props, props)
+    flat = rates.ravel() / rates.sum()
+    picks = rng.choice(n * n, size=k, p=flat)
+    return [(int(p // n), int(p % n), float(speed[p // n, p % n])) for p in picks]
+
+
+def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
+           config: ph.KMCConfig, mode: str, seed: int) -> dict[str, Any]:  # fmt: skip
+    """Run every pair in ``mode``; collision c gets the generator seeded (seed, c)."""
+    backend = DemBackend(config.contact, mode, config.cross_section_extent)
+    digest = hashlib.sha1()
+    ran = steps = n_weighted = 0
+    wall_dem = 0.0
+    t0 = time.perf_counter()
+    for c, (i, j, v) in enumerate(pairs):
+        rng = np.random.default_rng([seed, c])
+        try:
+            res = backend.run(aggs[i], aggs[j], v, rng)
+        except NoCollision:
+            digest.update(b"none")
+            continue
+        ran += 1
+        s = int(res.stats["resolved_steps"])
+        steps += s
+        n_weighted += s * (aggs[i].size + aggs[j].size)
+        wall_dem += float(res.stats["wall_time_resolved"])
+        digest.update(np.array([s] + [f.size for f in res.fragments], np.int64).tobytes())
+        for f in res.fragments:
+            digest.update(np.ascontiguousarray(f.positions).tobytes())
+            digest.update(np.ascontiguousarray(f.velocities).tobytes())
+    wall = time.perf_counter() - t0
+    return {"mode": mode, "collisions": len(pairs), "ran_dem": ran, "resolved_steps": steps,
+            "wall_s": wall, "wall_resolved_s": wall_dem,
+            "us_per_step": 1e6 * wall_dem / steps if steps else None,
+            "n_dem_step_weighted": n_weighted / steps if steps else None,
+            "digest": digest.hexdigest()}  # fmt: skip
+
+
+def generate(n_dimers: int, t_end_yr: float, charge: float, seed: int, out: Path) -> Path:
+    """A small fast-mode population to replay from (config/config.yaml otherwise)."""
+    config = parse_config({"seed": seed, "charges": [charge], "populations": 1,
+                           "n_dimers": n_dimers, "t_end_yr": t_end_yr, "output_times_yr": 2,
+                           "collision_mode": "fast"})  # fmt: skip
+    ph.evolve(config, charge, 0, out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("population", nargs="?", help="population file (final state replayed)")
+    ap.add_argument(
+        "--generate",
+        nargs=2,
+        type=float,
+        metavar=("N", "T_YR"),
+        help="evolve N dimers to T_YR yr first (fast mode)",
+    )
+    ap.add_argument("--charge", type=float, default=1.1, help="with --generate")
+    ap.add_argument("--collisions", type=int, default=40)
+    ap.add_argument("--modes", nargs="+", default=["fast"], choices=MODES)
+    ap.add_argument("--seed", type=int, default=3, help="pair draw and collision seeds")
+    ap.add_argument("--quick", action="store_true", help="12 dimers to 2 yr, 4 collisions")
+    ap.add_argument("--json", help="write the record here")
+    args = ap.parse_args(argv)
+    if args.collisions < 1:
+        ap.error(f"--collisions must be >= 1, got {args.collisions}")
+    if args.quick:
+        args.generate, args.collisions = (12, 2.0), 4
+    if (args.population is None) == (args.generate is None):
+        ap.error("give a population file or --generate N T_YR (or --quick)")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(args.population) if args.population else generate(
+            int(args.generate[0]), args.generate[1], args.charge, args.seed,
+            Path(tmp) / "pop.h5")  # fmt: skip
+        rec = ph.read_population(path)
+        config = parse_config(rec.config)
+        aggs = rec.final_state()
+    if len(aggs) < 2:
+        print(f"{path}: fewer than two agglomerates at the end; nothing to replay")
+        return 1
+    rng = np.random.default_rng(args.seed)
+    pairs = draw_pairs(aggs, config, args.collisions, rng)
+    sizes = np.array([a.size for a in aggs])
+    print(
+        f"pyhybrid {ph.__version__} core build {ph.core_build_hash()}; python "
+        f"{platform.python_version()}; {platform.processor() or platform.machine()}"
+    )
+    print(
+        f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
+        f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
+    )
+    rows = [replay(aggs, pairs, config, mode, args.seed) for mode in args.modes]
+    head = ("mode", "ran DEM", "resolved steps", "resolved [s]", "us/step", "N_DEM (steps)",
+            "wall [s]", "digest")  # fmt: skip
+    print(" | ".join(head))
+    for r in rows:
+        us = f"{r['us_per_step']:.1f}" if r["us_per_step"] else "-"
+        nd = f"{r['n_dem_step_weighted']:.1f}" if r["n_dem_step_weighted"] else "-"
+        print(f"{r['mode']} | {r['ran_dem']} | {r['resolved_steps']} | "
+              f"{r['wall_resolved_s']:.2f} | {us} | {nd} | {r['wall_s']:.2f} | "
+              f"{r['digest'][:16]}")  # fmt: skip
+    if len(rows) > 1:
+        ref = rows[-1]
+        for r in rows[:-1]:
+            print(f"wall time {ref['mode']} / {r['mode']}: {ref['wall_s'] / r['wall_s']:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({
+            "command": " ".join(["bench/replay_collisions.py", *(argv or sys.argv[1:])]),
+            "date": _dt.datetime.now().isoformat(timespec="seconds"),
+            "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
+            "population": {"t_yr": rec.end_time_yr, "agglomerates": len(aggs),
+                           "mean_size": float(sizes.mean()), "largest": int(sizes.max())},
+            "rows": rows}, indent=1))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
