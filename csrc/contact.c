@@ -180,8 +180,8 @@ static inline void slider1_select(double k, double gamma, double f_c, double x0,
 }
 
 /* Scratch blocks of hyb_contacts_eval (HYB_CONTACT_SCRATCH blocks of `stride` doubles). */
-enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, S1 = S0 + 1, S6 = S0 + 6,
-       E0, VM0 = E0 + HYB_SPRING_LEN, FN = VM0 + HYB_SPRING_LEN, OUT0, N_BLOCKS = OUT0 + 10 };
+enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, E0 = S0 + HYB_SPRING_LEN,
+       OUT0 = E0 + HYB_SPRING_LEN, N_BLOCKS = OUT0 + 10 };
 _Static_assert(N_BLOCKS == HYB_CONTACT_SCRATCH, "scratch blocks of hyb_contacts_eval");
 
 /* The laws of hyb_contact_pair on contiguous arrays of pairs: no gathers, no branches. */
@@ -202,10 +202,6 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
     double *restrict e0 = B(E0), *restrict e1 = B(E0 + 1), *restrict e2 = B(E0 + 2),
                      *restrict e3 = B(E0 + 3), *restrict e4 = B(E0 + 4), *restrict e5 = B(E0 + 5),
                      *restrict e6 = B(E0 + 6);
-    double *restrict m0 = B(VM0), *restrict m1 = B(VM0 + 1), *restrict m2 = B(VM0 + 2),
-                     *restrict m3 = B(VM0 + 3), *restrict m4 = B(VM0 + 4),
-                     *restrict m5 = B(VM0 + 5), *restrict m6 = B(VM0 + 6);
-    double *restrict fn = B(FN);
     double *restrict Fx = B(OUT0), *restrict Fy = B(OUT0 + 1), *restrict Fz = B(OUT0 + 2);
     double *restrict Tix = B(OUT0 + 3), *restrict Tiy = B(OUT0 + 4), *restrict Tiz = B(OUT0 + 5);
     double *restrict Tjx = B(OUT0 + 6), *restrict Tjy = B(OUT0 + 7), *restrict Tjz = B(OUT0 + 8);
@@ -248,14 +244,6 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
         e4[c] = on ? g4 - cr * n1 : 0.0;
         e5[c] = on ? g5 - cr * n2 : 0.0;
         e6[c] = on ? g6 : 0.0;
-        m0[c] = on ? vt0 : 0.0;
-        m1[c] = on ? vt1 : 0.0;
-        m2[c] = on ? vt2 : 0.0;
-        m3[c] = on ? vr0 : 0.0;
-        m4[c] = on ? vr1 : 0.0;
-        m5[c] = on ? vr2 : 0.0;
-        m6[c] = on ? ws : 0.0;
-        fn[c] = on ? f_n : 0.0;
         /* forces and torques (section 3, "Application") */
         const double xt0 = n1 * ft2 - n2 * ft1, xt1 = n2 * ft0 - n0 * ft2, xt2 = n0 * ft1 - n1 * ft0;
         const double xr0 = n1 * fr2 - n2 * fr1, xr1 = n2 * fr0 - n0 * fr2, xr2 = n0 * fr1 - n1 * fr0;
@@ -276,8 +264,8 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
 }
 
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
-                       const double *u, const double *sp, double *dsp, double *vmid,
-                       double *fnmid, double *b, int stride, const double **out) {
+                       const double *u, const double *sp, double *dsp, double *b, int stride,
+                       const double **out) {
     const double *x = u, *y = u + n, *z = u + 2 * n, *vx = u + 3 * n, *vy = u + 4 * n,
                  *vz = u + 5 * n, *wx = u + 6 * n, *wy = u + 7 * n, *wz = u + 8 * n;
     double *blk[N_BLOCKS];
@@ -300,12 +288,8 @@ void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj
             blk[S0 + q][c] = sp[(size_t)c * HYB_SPRING_LEN + q];
     }
     contacts_kernel(p, nc, b, stride);
-    for (int c = 0; c < nc; c++) { /* back to the per-contact layout of the springs */
-        for (int q = 0; q < HYB_SPRING_LEN; q++) {
+    for (int c = 0; c < nc; c++) /* back to the per-contact layout of the springs */
+        for (int q = 0; q < HYB_SPRING_LEN; q++)
             dsp[(size_t)c * HYB_SPRING_LEN + q] = blk[E0 + q][c];
-            vmid[(size_t)c * HYB_SPRING_LEN + q] = blk[VM0 + q][c];
-        }
-        fnmid[c] = blk[FN][c];
-    }
     *out = blk[OUT0];
 }

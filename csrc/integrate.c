@@ -24,8 +24,7 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
         /* the contact laws of all candidates at once, then their sums in contact order */
         const int nc = w->nc, cap = w->cap;
         const double *co;
-        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->vmid, w->fnmid, w->cscr, cap,
-                          &co);
+        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &co);
         for (int c = 0; c < nc; c++) {
             double xi = co[9 * cap + c];
             if (!(xi > 0.0)) continue;

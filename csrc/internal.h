@@ -49,8 +49,8 @@ typedef struct {
     int nc, cap;           /* candidate pairs and capacity */
     int *ci, *cj;
     double *sp, *sp0, *dsp;
-    double *vmid;          /* per candidate: v_t, v_r, w_s at the last evaluation */
-    double *fnmid;         /* per candidate: clamped F_n at the last evaluation */
+    double *vmid;          /* per candidate: v_t, v_r, w_s at the last evaluation (classic SDS) */
+    double *fnmid;         /* per candidate: clamped F_n at the last evaluation (classic SDS) */
     double *cscr;          /* HYB_CONTACT_SCRATCH blocks of cap doubles: hyb_contacts_eval */
     int *ci_new, *cj_new;  /* scratch for rebuilding the candidate list */
     double *sp_new;
@@ -68,14 +68,15 @@ typedef struct {
 } hyb_ws;
 
 /* contact.c: the force laws of all candidate pairs at once (C-SDS, vectorised over pairs;
- * bitwise the same as hyb_contact_pair).  Fills dsp, vmid and fnmid like hyb_contact_pair;
- * *out points to 10 blocks of `stride` doubles inside the scratch b (HYB_CONTACT_SCRATCH
- * blocks of stride doubles, stride >= nc): F_i (3), T_i (3), T_j (3) and the overlap xi,
- * all but xi zero where xi <= 0. */
-#define HYB_CONTACT_SCRATCH 44
+ * bitwise the same as hyb_contact_pair).  Fills the spring rates dsp like hyb_contact_pair
+ * (vrel and fn, which only classic SDS needs, are not computed); *out points to 10 blocks
+ * of `stride` doubles inside the scratch b (HYB_CONTACT_SCRATCH blocks of stride doubles,
+ * stride >= nc): F_i (3), T_i (3), T_j (3) and the overlap xi, all but xi zero where
+ * xi <= 0. */
+#define HYB_CONTACT_SCRATCH 36
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
-                       const double *u, const double *sp, double *dsp, double *vmid,
-                       double *fnmid, double *b, int stride, const double **out);
+                       const double *u, const double *sp, double *dsp, double *b, int stride,
+                       const double **out);
 
 /* contact.c: the force laws of one touching pair (sections 2-3).  Returns the overlap xi;
  * outputs are zero when xi <= 0.  F_i is the force on i (on j: -F_i). */
