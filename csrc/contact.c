@@ -1,10 +1,13 @@
 /*
- * contact.c -- force laws of one touching pair of equal spheres.
+ * contact.c -- force laws of touching pairs of equal spheres.
  *
  * Normal: Hertz + Kuwabara-Kono with the no-attraction clamp (physics.md section 2).
  * Tangential: continuous spring-dashpot-sliders for sliding, rolling and torsion, or Luding's
  * classic reset (physics.md section 3).  Geometry for the force on i from j (section 0):
  * r_ij = r_i - r_j, n = r_ij / |r_ij|, overlap xi = d - |r_ij|, dxi/dt = -v_ij.n.
+ * The C-SDS laws run over all candidate pairs at once, vectorised (hyb_contacts_eval); the
+ * classic laws pair by pair (hyb_contact_pair_classic); hyb_slider and hyb_slider_reset are
+ * single sliders for the tests.
  */
 #include <math.h>
 #include <string.h>
@@ -12,11 +15,8 @@
 #include "internal.h"
 #include "vec.h"
 
-/* The continuous slider of hyb_slider, inlined into the contact law (hyb_slider is public,
- * so calls to it go through the symbol table). */
-static inline void slider_continuous(double k, double gamma, double f_c, int dim,
-                                     const double *xi, const double *v, double *reaction,
-                                     double *dxi) {
+void hyb_slider(double k, double gamma, double f_c, int dim, const double *xi, const double *v,
+                double *reaction, double *dxi) {
     /* Trial reaction F_tr = k xi + gamma v; stick if |F_tr| <= F_c (section 3). */
     double ftr[3], m2 = 0.0;
     for (int a = 0; a < dim; a++) {
@@ -38,11 +38,6 @@ static inline void slider_continuous(double k, double gamma, double f_c, int dim
             dxi[a] = (fce - k * xi[a]) / gamma;
         }
     }
-}
-
-void hyb_slider(double k, double gamma, double f_c, int dim, const double *xi, const double *v,
-                double *reaction, double *dxi) {
-    slider_continuous(k, gamma, f_c, dim, xi, v, reaction, dxi);
 }
 
 void hyb_slider_reset(double k, double gamma, double f_c, int dim, double *xi, const double *v) {
@@ -71,18 +66,17 @@ static void slider_classic(double k, double gamma, double f_c, int dim, const do
     for (int a = 0; a < dim; a++) reaction[a] = -s * ftr[a];
 }
 
-double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double v_ij[3],
-                        const double w_i[3], const double w_j[3], const double *spring,
-                        double F_i[3], double T_i[3], double T_j[3], double *dspring,
-                        double *vrel, double *fn) {
+double hyb_contact_pair_classic(const hyb_params *p, const double r_ij[3],
+                                const double v_ij[3], const double w_i[3], const double w_j[3],
+                                const double *spring, double F_i[3], double T_i[3],
+                                double T_j[3], double *vrel, double *fn) {
     double r = v3_norm(r_ij);
     double xi = 1.0 - r;
     if (!(xi > 0.0)) {
         memset(F_i, 0, 3 * sizeof(double));
         memset(T_i, 0, 3 * sizeof(double));
         memset(T_j, 0, 3 * sizeof(double));
-        if (dspring) memset(dspring, 0, HYB_SPRING_LEN * sizeof(double));
-        if (vrel) memset(vrel, 0, HYB_SPRING_LEN * sizeof(double));
+        memset(vrel, 0, HYB_SPRING_LEN * sizeof(double));
         *fn = 0.0;
         return xi;
     }
@@ -108,32 +102,15 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
     for (int c = 0; c < 3; c++) v_r[c] *= p->rolling_radius;
     double w_s = v3_dot(n, wd);
 
-    const double *xi_t = spring, *xi_r = spring + 3, *xi_s = spring + 6;
+    /* the reaction at the current (fixed) springs, Coulomb-limited; no spring rates */
     double F_t[3], F_r[3], tau_s;
-    double fc_t = p->mu_t * f_n, fc_r = p->mu_r * f_n, fc_s = p->mu_s * f_n * p->torsion_length;
-    if (p->classic_sds) {
-        slider_classic(p->k_t, p->gamma_t, fc_t, 3, xi_t, v_t, F_t);
-        slider_classic(p->k_r, p->gamma_r, fc_r, 3, xi_r, v_r, F_r);
-        slider_classic(p->k_s, p->gamma_s, fc_s, 1, xi_s, &w_s, &tau_s);
-        if (dspring) memset(dspring, 0, HYB_SPRING_LEN * sizeof(double));
-    } else {
-        double dummy[HYB_SPRING_LEN];
-        double *ds = dspring ? dspring : dummy;
-        slider_continuous(p->k_t, p->gamma_t, fc_t, 3, xi_t, v_t, F_t, ds);
-        slider_continuous(p->k_r, p->gamma_r, fc_r, 3, xi_r, v_r, F_r, ds + 3);
-        slider_continuous(p->k_s, p->gamma_s, fc_s, 1, xi_s, &w_s, &tau_s, ds + 6);
-        /* keep the springs in the rotating tangent plane: d(xi.n)/dt = 0 */
-        double ct = v3_dot(xi_t, v_ij) * inv_r, cr = v3_dot(xi_r, v_ij) * inv_r;
-        for (int c = 0; c < 3; c++) {
-            ds[c] -= ct * n[c];
-            ds[3 + c] -= cr * n[c];
-        }
-    }
-    if (vrel) {
-        memcpy(vrel, v_t, 3 * sizeof(double));
-        memcpy(vrel + 3, v_r, 3 * sizeof(double));
-        vrel[6] = w_s;
-    }
+    slider_classic(p->k_t, p->gamma_t, p->mu_t * f_n, 3, spring, v_t, F_t);
+    slider_classic(p->k_r, p->gamma_r, p->mu_r * f_n, 3, spring + 3, v_r, F_r);
+    slider_classic(p->k_s, p->gamma_s, p->mu_s * f_n * p->torsion_length, 1, spring + 6, &w_s,
+                   &tau_s);
+    memcpy(vrel, v_t, 3 * sizeof(double));
+    memcpy(vrel + 3, v_r, 3 * sizeof(double));
+    vrel[6] = w_s;
 
     /* forces and torques (section 3, "Application") */
     double nxft[3], nxfr[3];
@@ -152,7 +129,7 @@ double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double 
 
 /* One C-SDS slider on scalars, branch-free (stick and slip both computed, then selected), so
  * that hyb_contacts_eval's loop vectorises.  Same operations in the same order as
- * slider_continuous: the selected values are bitwise the same. */
+ * hyb_slider: the selected values are bitwise the same. */
 static inline void slider3_select(double k, double gamma, double f_c, double x0, double x1,
                                   double x2, double v0, double v1, double v2, double *r0,
                                   double *r1, double *r2, double *d0, double *d1, double *d2) {
@@ -184,7 +161,7 @@ enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, E0 = S0 + HYB_S
        OUT0 = E0 + HYB_SPRING_LEN, N_BLOCKS = OUT0 + 10 };
 _Static_assert(N_BLOCKS == HYB_CONTACT_SCRATCH, "scratch blocks of hyb_contacts_eval");
 
-/* The laws of hyb_contact_pair on contiguous arrays of pairs: no gathers, no branches. */
+/* The C-SDS laws (sections 2-3) on contiguous arrays of pairs: no gathers, no branches. */
 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int stride) {
     const double k_n = p->k_n, g_n = p->gamma_n, k_t = p->k_t, g_t = p->gamma_t,

@@ -20,43 +20,43 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     /* with rigid bodies present only soft particles interact pairwise (freeze.c) */
     const double *q = w->fz.nb > 0 ? w->fz.q_soft : w->q;
     hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
+    /* contacts: the laws of every candidate pair, then their sums in contact order */
+    const int nc = w->nc, cap = w->cap;
+    double *co = w->cscr; /* F_i, T_i, T_j, xi: blocks of cap doubles */
     if (!p->classic_sds) {
-        /* the contact laws of all candidates at once, then their sums in contact order */
-        const int nc = w->nc, cap = w->cap;
-        const double *co;
-        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &co);
-        for (int c = 0; c < nc; c++) {
-            double xi = co[9 * cap + c];
-            if (!(xi > 0.0)) continue;
-            if (xi > w->max_overlap) w->max_overlap = xi;
-            int i = w->ci[c], j = w->cj[c];
-            for (int a = 0; a < 3; a++) {
-                double Fi = co[a * cap + c];
-                F[a * n + i] += Fi;
-                F[a * n + j] -= Fi;
-                T[a * n + i] += co[(3 + a) * cap + c];
-                T[a * n + j] += co[(6 + a) * cap + c];
-            }
-        }
+        const double *out;
+        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &out);
+        co = (double *)out;
     } else {
-        for (int c = 0; c < w->nc; c++) {
+        for (int c = 0; c < nc; c++) {
             int i = w->ci[c], j = w->cj[c];
             double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};
             double v_ij[3] = {v[i] - v[j], v[n + i] - v[n + j], v[2 * n + i] - v[2 * n + j]};
             double w_i[3] = {om[i], om[n + i], om[2 * n + i]};
             double w_j[3] = {om[j], om[n + j], om[2 * n + j]};
             double Fi[3], Ti[3], Tj[3];
-            double xi = hyb_contact_pair(p, r_ij, v_ij, w_i, w_j, sp + (size_t)c * HYB_SPRING_LEN,
-                                         Fi, Ti, Tj, dsp + (size_t)c * HYB_SPRING_LEN,
-                                         w->vmid + (size_t)c * HYB_SPRING_LEN, w->fnmid + c);
-            if (!(xi > 0.0)) continue;
-            if (xi > w->max_overlap) w->max_overlap = xi;
+            co[9 * cap + c] = hyb_contact_pair_classic(
+                p, r_ij, v_ij, w_i, w_j, sp + (size_t)c * HYB_SPRING_LEN, Fi, Ti, Tj,
+                w->vmid + (size_t)c * HYB_SPRING_LEN, w->fnmid + c);
             for (int a = 0; a < 3; a++) {
-                F[a * n + i] += Fi[a];
-                F[a * n + j] -= Fi[a];
-                T[a * n + i] += Ti[a];
-                T[a * n + j] += Tj[a];
+                co[a * cap + c] = Fi[a];
+                co[(3 + a) * cap + c] = Ti[a];
+                co[(6 + a) * cap + c] = Tj[a];
             }
+        }
+        memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double)); /* not ODE state */
+    }
+    for (int c = 0; c < nc; c++) {
+        double xi = co[9 * cap + c];
+        if (!(xi > 0.0)) continue;
+        if (xi > w->max_overlap) w->max_overlap = xi;
+        int i = w->ci[c], j = w->cj[c];
+        for (int a = 0; a < 3; a++) {
+            double Fi = co[a * cap + c];
+            F[a * n + i] += Fi;
+            F[a * n + j] -= Fi;
+            T[a * n + i] += co[(3 + a) * cap + c];
+            T[a * n + j] += co[(6 + a) * cap + c];
         }
     }
     for (int k = 0; k < 3 * n; k++) T[k] *= 1.0 / HYB_I_P;

@@ -67,23 +67,24 @@ typedef struct {
     hyb_frozen fz;
 } hyb_ws;
 
-/* contact.c: the force laws of all candidate pairs at once (C-SDS, vectorised over pairs;
- * bitwise the same as hyb_contact_pair).  Fills the spring rates dsp like hyb_contact_pair
- * (vrel and fn, which only classic SDS needs, are not computed); *out points to 10 blocks
- * of `stride` doubles inside the scratch b (HYB_CONTACT_SCRATCH blocks of stride doubles,
- * stride >= nc): F_i (3), T_i (3), T_j (3) and the overlap xi, all but xi zero where
- * xi <= 0. */
+/* contact.c: the C-SDS force laws of all candidate pairs at once, vectorised over pairs.
+ * Fills the spring rates dsp; *out points to 10 blocks of `stride` doubles inside the
+ * scratch b (HYB_CONTACT_SCRATCH blocks of stride doubles, stride >= nc): F_i (3), T_i (3),
+ * T_j (3) and the overlap xi, all but xi zero where xi <= 0.  F_i is the force on i (on j:
+ * -F_i). */
 #define HYB_CONTACT_SCRATCH 36
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
                        const double *u, const double *sp, double *dsp, double *b, int stride,
                        const double **out);
 
-/* contact.c: the force laws of one touching pair (sections 2-3).  Returns the overlap xi;
- * outputs are zero when xi <= 0.  F_i is the force on i (on j: -F_i). */
-double hyb_contact_pair(const hyb_params *p, const double r_ij[3], const double v_ij[3],
-                        const double w_i[3], const double w_j[3], const double *spring,
-                        double F_i[3], double T_i[3], double T_j[3], double *dspring,
-                        double *vrel, double *fn);
+/* contact.c: the classic-SDS force laws of one pair (Luding's reaction at the fixed
+ * springs, section 3); the same reactions as the C-SDS laws.  Returns the overlap xi and
+ * the relative velocities v_t, v_r, w_s (vrel) and clamped F_n (fn) of the springs' reset;
+ * all outputs zero when xi <= 0. */
+double hyb_contact_pair_classic(const hyb_params *p, const double r_ij[3],
+                                const double v_ij[3], const double w_i[3], const double w_j[3],
+                                const double *spring, double F_i[3], double T_i[3],
+                                double T_j[3], double *vrel, double *fn);
 
 /* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);
