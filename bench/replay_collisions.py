@@ -5,10 +5,11 @@ The agglomerates of the late stages of a run decide what a whole population cost
 ``--collisions`` pairs from the final state of a population file with the KMC's own pair
 probabilities Gamma_ij / Gamma (physics.md section 8, from the configuration stored in the
 file), each with its rms speed v_ij and its own random numbers for the impact parameter and
-the orientations (section 7), and runs every collision in each ``--modes`` in turn.  It
+the orientations (section 7), and runs every collision in each ``--modes`` in turn (and with
+``--set FIELD=VALUE ...`` once more with those contact parameters changed).  It
 prints, per mode: collisions that ran the DEM, resolved steps, resolved wall time and its
 cost per step [us] (the core's own clock), the wall time of the whole calls, and the mean
-N_DEM weighted by steps; then the ratio of the modes measured in the same run; and a SHA-1
+N_DEM weighted by steps; then the wall-time ratios measured in the same run; and a SHA-1
 digest of every collision's outcome (fragment sizes, steps, final positions and velocities).
 Two builds give the same digest exactly when they compute bitwise the same collisions,
 which is how a change meant to be bitwise neutral is checked.
@@ -18,6 +19,7 @@ dimers to T yr in fast mode (``config/config.yaml`` otherwise).
 
     python bench/replay_collisions.py results/q~1.1/pop~0.h5 --collisions 40
     python bench/replay_collisions.py --generate 50 30 --charge 1.1 --modes fast paper
+    python bench/replay_collisions.py POP.h5 --set fast_dt_factor=1   # default vs dt_max
     python bench/replay_collisions.py --quick --json replay.json
 
 Nothing is asserted about timings.  The machine's load shows in every number: run it alone.
@@ -26,6 +28,7 @@ Nothing is asserted about timings.  The machine's load shows in every number: ru
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as _dt
 import hashlib
 import json
@@ -65,9 +68,11 @@ def draw_pairs(aggs: list[Agglomerate], config: ph.KMCConfig, k: int,
 
 
 def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
-           config: ph.KMCConfig, mode: str, seed: int) -> dict[str, Any]:  # fmt: skip
-    """Run every pair in ``mode``; collision c gets the generator seeded (seed, c)."""
-    backend = DemBackend(config.contact, mode, config.cross_section_extent)
+           config: ph.KMCConfig, mode: str, seed: int,
+           contact: ph.ContactParams, label: str) -> dict[str, Any]:  # fmt: skip
+    """Run every pair in ``mode`` with ``contact``; collision c gets the generator seeded
+    (seed, c)."""
+    backend = DemBackend(contact, mode, config.cross_section_extent)
     digest = hashlib.sha1()
     ran = steps = n_weighted = 0
     wall_dem = 0.0
@@ -89,11 +94,25 @@ def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
             digest.update(np.ascontiguousarray(f.positions).tobytes())
             digest.update(np.ascontiguousarray(f.velocities).tobytes())
     wall = time.perf_counter() - t0
-    return {"mode": mode, "collisions": len(pairs), "ran_dem": ran, "resolved_steps": steps,
+    return {"mode": mode, "setting": label, "collisions": len(pairs), "ran_dem": ran,
+            "resolved_steps": steps,
             "wall_s": wall, "wall_resolved_s": wall_dem,
             "us_per_step": 1e6 * wall_dem / steps if steps else None,
             "n_dem_step_weighted": n_weighted / steps if steps else None,
             "digest": digest.hexdigest()}  # fmt: skip
+
+
+def _override(text: str) -> tuple[str, Any]:
+    """KEY=VALUE of a ContactParams field (number, true/false or text)."""
+    key, sep, value = text.partition("=")
+    if not sep or key not in {f.name for f in dataclasses.fields(ph.ContactParams)}:
+        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE of ContactParams, got {text!r}")
+    if value.lower() in ("true", "false"):
+        return key, value.lower() == "true"
+    try:
+        return key, float(value)
+    except ValueError:
+        return key, value
 
 
 def generate(n_dimers: int, t_end_yr: float, charge: float, seed: int, out: Path) -> Path:
@@ -119,6 +138,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--charge", type=float, default=1.1, help="with --generate")
     ap.add_argument("--collisions", type=int, default=40)
     ap.add_argument("--modes", nargs="+", default=["fast"], choices=MODES)
+    ap.add_argument(
+        "--set",
+        type=_override,
+        nargs="+",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="also run every mode with these ContactParams changed (same collisions)",
+    )
     ap.add_argument("--seed", type=int, default=3, help="pair draw and collision seeds")
     ap.add_argument("--quick", action="store_true", help="12 dimers to 2 yr, 4 collisions")
     ap.add_argument("--json", help="write the record here")
@@ -150,20 +177,29 @@ def main(argv: list[str] | None = None) -> int:
         f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
         f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
     )
-    rows = [replay(aggs, pairs, config, mode, args.seed) for mode in args.modes]
-    head = ("mode", "ran DEM", "resolved steps", "resolved [s]", "us/step", "N_DEM (steps)",
-            "wall [s]", "digest")  # fmt: skip
+    settings = [("defaults", config.contact)]
+    if args.set:
+        try:
+            changed = dataclasses.replace(config.contact, **dict(args.set))
+        except (TypeError, ValueError) as err:
+            ap.error(f"--set: {err}")
+        settings.append((" ".join(f"{k}={v}" for k, v in args.set), changed))
+    rows = [replay(aggs, pairs, config, mode, args.seed, contact, label)
+            for label, contact in settings for mode in args.modes]  # fmt: skip
+    head = ("mode", "setting", "ran DEM", "resolved steps", "resolved [s]", "us/step",
+            "N_DEM (steps)", "wall [s]", "digest")  # fmt: skip
     print(" | ".join(head))
     for r in rows:
         us = f"{r['us_per_step']:.1f}" if r["us_per_step"] else "-"
         nd = f"{r['n_dem_step_weighted']:.1f}" if r["n_dem_step_weighted"] else "-"
-        print(f"{r['mode']} | {r['ran_dem']} | {r['resolved_steps']} | "
+        print(f"{r['mode']} | {r['setting']} | {r['ran_dem']} | {r['resolved_steps']} | "
               f"{r['wall_resolved_s']:.2f} | {us} | {nd} | {r['wall_s']:.2f} | "
               f"{r['digest'][:16]}")  # fmt: skip
-    if len(rows) > 1:
-        ref = rows[-1]
-        for r in rows[:-1]:
-            print(f"wall time {ref['mode']} / {r['mode']}: {ref['wall_s'] / r['wall_s']:.2f}")
+    for r in rows[1:]:  # ratios measured in this run, against the first row
+        print(
+            f"wall time ({r['mode']}, {r['setting']}) / ({rows[0]['mode']}, "
+            f"{rows[0]['setting']}): {r['wall_s'] / rows[0]['wall_s']:.2f}"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps({
             "command": " ".join(["bench/replay_collisions.py", *(argv or sys.argv[1:])]),

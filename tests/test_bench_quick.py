@@ -127,9 +127,14 @@ def test_population_cost_records_the_same_collision() -> None:
 
 def test_replay_collisions_quick(tmp_path: Path) -> None:
     out = tmp_path / "replay.json"
-    _run("replay_collisions.py", "--quick", "--modes", "fast", "paper", "--json", str(out))
+    _run("replay_collisions.py", "--quick", "--modes", "fast", "paper", "--set",
+         "fast_dt_factor=1", "--json", str(out))  # fmt: skip
     rec = json.loads(out.read_text())
-    assert [r["mode"] for r in rec["rows"]] == ["fast", "paper"]
+    assert [(r["mode"], r["setting"]) for r in rec["rows"]] == [
+        ("fast", "defaults"), ("paper", "defaults"),
+        ("fast", "fast_dt_factor=1.0"), ("paper", "fast_dt_factor=1.0")]  # fmt: skip
+    # paper mode ignores the fast-mode step factor: bitwise the same collisions
+    assert rec["rows"][1]["digest"] == rec["rows"][3]["digest"]
     for r in rec["rows"]:
         assert r["collisions"] == 4 and 0 <= r["ran_dem"] <= 4 and len(r["digest"]) == 40
     # the same collisions give the same digest: the replay is deterministic
