@@ -287,16 +287,16 @@ def compare_ensembles(ref: dict[str, Any], var: dict[str, Any], seed: int = 1) -
 # --------------------------------------------------------------------------------------------
 
 
-def print_comparison(name: str, cmp: dict[str, Any]) -> None:
+def print_comparison(name: str, cmp: dict[str, Any], ref: str = REFERENCE) -> None:
     """One table per charge: observable, means, relative difference with its 95 % interval,
-    detectable difference, Hedges' g, p-values."""
-    print(f"\n== {name} vs {REFERENCE}: {'PASS' if cmp['passes'] else 'FAIL'} "
+    detectable difference, Hedges' g, p-values (against ``ref``)."""
+    print(f"\n== {name} vs {ref}: {'PASS' if cmp['passes'] else 'FAIL'} "
           f"(Holm-adjusted smallest p = {cmp['holm_min_p']:.3g} of {cmp['n_tests']} tests, "
           f"{cmp['holm_min_test']}; <M>, N_A differ by at most "
           f"{cmp['effect_bound_rel']:.1%})")
     for q, c in cmp["charges"].items():
         print(f"-- {q}: {c['populations']} populations per ensemble; wall time "
-              f"{REFERENCE}/{name} = {c['wall_ratio_ref_over_var']:.2f}")  # fmt: skip
+              f"{ref}/{name} = {c['wall_ratio_ref_over_var']:.2f}")  # fmt: skip
         print(f"{'observable':28s} {'ref':>9s} {'variant':>9s} {'rel. diff [95 % CI]':>26s} "
               f"{'detect.':>8s} {'g':>6s} {'MW p':>6s} {'KS p':>6s}")
         for k, r in c["observables"].items():
@@ -334,7 +334,9 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("root", type=Path, help="directory of the runs (<variant>/q~<q>/pop~<i>.h5)")
     st.add_argument("--config", default="config/config.yaml", help="base config (kmc section)")
     st.add_argument("--variants", nargs="+", default=[v for v in VARIANTS if v != REFERENCE],
-                    choices=[v for v in VARIANTS if v != REFERENCE])  # fmt: skip
+                    choices=list(VARIANTS))  # fmt: skip
+    st.add_argument("--reference", default=REFERENCE, choices=list(VARIANTS),
+                    help="the ensemble the variants are compared with (default: paper mode)")
     st.add_argument("--charges", type=float, nargs="+", help="charge factors (default: config)")
     st.add_argument("--populations", type=int, default=32, help="per variant and charge")
     st.add_argument("--dimers", type=int, help="N_A,init (default: config)")
@@ -364,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
         if not set(ref) & set(var):
             ap.error(f"no charge directory (q~*) with populations in both {args.a} and {args.b}")
         results = {args.b.name: compare_ensembles(ref, var, args.seed)}
-        print_comparison(args.b.name, results[args.b.name])
+        print_comparison(args.b.name, results[args.b.name], args.a.name)
     else:
         base = ph.load_config(args.config)
         over: dict[str, Any] = {"populations": args.populations}
@@ -381,15 +383,17 @@ def main(argv: list[str] | None = None) -> int:
             over.update(t_end_yr=args.t_end, output_times_yr=max(4, int(round(args.t_end * 2))))
         base = dataclasses.replace(base, checkpoint_every_collisions=100,
                                    checkpoint_every_seconds=60.0, **over)  # fmt: skip
-        names = [REFERENCE, *args.variants]
+        if args.reference in args.variants:
+            ap.error(f"--reference {args.reference} is also among --variants")
+        names = [args.reference, *args.variants]
         if not args.no_run:
             run_ensembles(args.root, base, names, max(1, args.jobs))
-        ref = ensemble(args.root / REFERENCE, args.times)
+        ref = ensemble(args.root / args.reference, args.times)
         results = {}
         for name in args.variants:
             results[name] = compare_ensembles(ref, ensemble(args.root / name, args.times),
                                               args.seed)  # fmt: skip
-            print_comparison(name, results[name])
+            print_comparison(name, results[name], args.reference)
     if args.json:
         meta = {"command": " ".join(sys.argv), "python": platform.python_version(),
                 "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
