@@ -140,3 +140,15 @@ def test_replay_collisions_quick(tmp_path: Path) -> None:
     # the same collisions give the same digest: the replay is deterministic
     _run("replay_collisions.py", "--quick", "--modes", "fast", "--json", str(out))
     assert json.loads(out.read_text())["rows"][0]["digest"] == rec["rows"][0]["digest"]
+
+
+def test_compare_ensembles_reference_must_differ_from_the_variants(tmp_path: Path) -> None:
+    argv = sys.argv
+    sys.argv = ["compare_ensembles.py", "study", str(tmp_path), "--quick", "--reference",
+                "fast_dt2", "--variants", "fast_dt2", "--no-run"]  # fmt: skip
+    try:
+        with pytest.raises(SystemExit) as exc:
+            runpy.run_path(str(BENCH / "compare_ensembles.py"), run_name="__main__")
+        assert exc.value.code == 2
+    finally:
+        sys.argv = argv
