@@ -54,11 +54,11 @@ class ContactParams:
     rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
-    fast_dt_factor : fast mode: the largest DEM step is fast_dt_factor * dt_max (>= 1;
-        paper mode always uses dt_max), within the sliders' stability bound (1.7e-3 tau
-        with Table 1, which caps the default 2).  Every contact oscillation of Table 1
-        (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts keep
-        their n_c steps per contact time (README "Collision modes").
+    fast_dt_factor : fast mode: the largest DEM step (section 5) is fast_dt_factor * dt_max
+        (>= 1; paper mode always uses dt_max), within the sliders' stability bound
+        (1.7e-3 tau with Table 1, which caps the default 2).  Every contact oscillation of
+        Table 1 (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts
+        keep their n_c steps per contact time (README "Collision modes").
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the
