@@ -22,12 +22,11 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
     /* contacts: the laws of every candidate pair, then their sums in contact order */
     const int nc = w->nc, cap = w->cap;
-    double *co = w->cscr; /* F_i, T_i, T_j, xi: blocks of cap doubles */
+    const double *co = w->cscr; /* F_i, T_i, T_j, xi: blocks of cap doubles */
     if (!p->classic_sds) {
-        const double *out;
-        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &out);
-        co = (double *)out;
+        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &co);
     } else {
+        double *buf = w->cscr;
         for (int c = 0; c < nc; c++) {
             int i = w->ci[c], j = w->cj[c];
             double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};
@@ -35,13 +34,13 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
             double w_i[3] = {om[i], om[n + i], om[2 * n + i]};
             double w_j[3] = {om[j], om[n + j], om[2 * n + j]};
             double Fi[3], Ti[3], Tj[3];
-            co[9 * cap + c] = hyb_contact_pair_classic(
+            buf[9 * cap + c] = hyb_contact_pair_classic(
                 p, r_ij, v_ij, w_i, w_j, sp + (size_t)c * HYB_SPRING_LEN, Fi, Ti, Tj,
                 w->vmid + (size_t)c * HYB_SPRING_LEN, w->fnmid + c);
             for (int a = 0; a < 3; a++) {
-                co[a * cap + c] = Fi[a];
-                co[(3 + a) * cap + c] = Ti[a];
-                co[(6 + a) * cap + c] = Tj[a];
+                buf[a * cap + c] = Fi[a];
+                buf[(3 + a) * cap + c] = Ti[a];
+                buf[(6 + a) * cap + c] = Tj[a];
             }
         }
         memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double)); /* not ODE state */
