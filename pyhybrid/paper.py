@@ -1,8 +1,7 @@
 """The published numbers of the paper as data.
 
-"A hybrid simulation method for protoplanetary dust evolution", A&A 694, A191 (2025); the
-text is ``/work/shared/paper/hybrid-dust-evolution-2025.txt`` in the project's shared
-folder.  Every number here cites where in the paper it comes from; physics.md section 9
+"A hybrid simulation method for protoplanetary dust evolution", A&A 694, A191 (2025).
+Every number here cites where in the paper it comes from; physics.md section 9
 restates the targets.  Sizes M are in primary particles, times in years (t_L = 1 yr,
 Table 1), charges as q / q_ref.
 
