@@ -5,9 +5,10 @@
  * Tangential: continuous spring-dashpot-sliders for sliding, rolling and torsion, or Luding's
  * classic reset (physics.md section 3).  Geometry for the force on i from j (section 0):
  * r_ij = r_i - r_j, n = r_ij / |r_ij|, overlap xi = d - |r_ij|, dxi/dt = -v_ij.n.
- * The C-SDS laws run over all candidate pairs at once, vectorised (hyb_contacts_eval); the
- * classic laws pair by pair (hyb_contact_pair_classic); hyb_slider and hyb_slider_reset are
- * single sliders for the tests.
+ * The laws run over all candidate pairs at once, vectorised (hyb_contacts_eval); the
+ * reactions are the same for C-SDS and classic SDS, which differ only in how the springs
+ * evolve.  hyb_slider (one C-SDS slider, the reference of the tests) and hyb_slider_reset
+ * (Luding's reset, applied after each classic step in contacts.c) are single sliders.
  */
 #include <math.h>
 #include <string.h>
@@ -53,80 +54,6 @@ void hyb_slider_reset(double k, double gamma, double f_c, int dim, double *xi, c
     }
 }
 
-/* Classic SDS: the reaction at the current (fixed) spring, Coulomb-limited; no spring rate. */
-static void slider_classic(double k, double gamma, double f_c, int dim, const double *xi,
-                           const double *v, double *reaction) {
-    double ftr[3], m2 = 0.0;
-    for (int a = 0; a < dim; a++) {
-        ftr[a] = k * xi[a] + gamma * v[a];
-        m2 += ftr[a] * ftr[a];
-    }
-    double m = sqrt(m2);
-    double s = (m <= f_c) ? 1.0 : f_c / m;
-    for (int a = 0; a < dim; a++) reaction[a] = -s * ftr[a];
-}
-
-double hyb_contact_pair_classic(const hyb_params *p, const double r_ij[3],
-                                const double v_ij[3], const double w_i[3], const double w_j[3],
-                                const double *spring, double F_i[3], double T_i[3],
-                                double T_j[3], double *vrel, double *fn) {
-    double r = v3_norm(r_ij);
-    double xi = 1.0 - r;
-    if (!(xi > 0.0)) {
-        memset(F_i, 0, 3 * sizeof(double));
-        memset(T_i, 0, 3 * sizeof(double));
-        memset(T_j, 0, 3 * sizeof(double));
-        memset(vrel, 0, HYB_SPRING_LEN * sizeof(double));
-        *fn = 0.0;
-        return xi;
-    }
-    double inv_r = 1.0 / r;
-    double n[3] = {r_ij[0] * inv_r, r_ij[1] * inv_r, r_ij[2] * inv_r};
-    double vn = v3_dot(v_ij, n);
-
-    /* section 2: F_n = sqrt(R_eff xi) (k_n xi + gamma_n m_eff dxi/dt), clamped at 0 */
-    double f_n = sqrt(HYB_R_EFF * xi) * (p->k_n * xi - p->gamma_n * HYB_M_EFF * vn);
-    if (f_n < 0.0) f_n = 0.0;
-    *fn = f_n;
-
-    /* section 3: relative velocities (Luding 2008), lever a = R - xi/2 for both spheres */
-    double a = HYB_R - 0.5 * xi;
-    double wsum[3] = {a * (w_i[0] + w_j[0]), a * (w_i[1] + w_j[1]), a * (w_i[2] + w_j[2])};
-    double nxw[3];
-    v3_cross(n, wsum, nxw);
-    double v_t[3] = {v_ij[0] - n[0] * vn + nxw[0], v_ij[1] - n[1] * vn + nxw[1],
-                     v_ij[2] - n[2] * vn + nxw[2]};
-    double wd[3] = {w_i[0] - w_j[0], w_i[1] - w_j[1], w_i[2] - w_j[2]};
-    double v_r[3];
-    v3_cross(wd, n, v_r);
-    for (int c = 0; c < 3; c++) v_r[c] *= p->rolling_radius;
-    double w_s = v3_dot(n, wd);
-
-    /* the reaction at the current (fixed) springs, Coulomb-limited; no spring rates */
-    double F_t[3], F_r[3], tau_s;
-    slider_classic(p->k_t, p->gamma_t, p->mu_t * f_n, 3, spring, v_t, F_t);
-    slider_classic(p->k_r, p->gamma_r, p->mu_r * f_n, 3, spring + 3, v_r, F_r);
-    slider_classic(p->k_s, p->gamma_s, p->mu_s * f_n * p->torsion_length, 1, spring + 6, &w_s,
-                   &tau_s);
-    memcpy(vrel, v_t, 3 * sizeof(double));
-    memcpy(vrel + 3, v_r, 3 * sizeof(double));
-    vrel[6] = w_s;
-
-    /* forces and torques (section 3, "Application") */
-    double nxft[3], nxfr[3];
-    v3_cross(n, F_t, nxft);
-    v3_cross(n, F_r, nxfr);
-    for (int c = 0; c < 3; c++) {
-        F_i[c] = f_n * n[c] + F_t[c];
-        double common = -a * nxft[c];
-        double roll = p->rolling_radius * nxfr[c];
-        double twist = tau_s * n[c];
-        T_i[c] = common + roll + twist;
-        T_j[c] = common - roll - twist;
-    }
-    return xi;
-}
-
 /* One C-SDS slider on scalars, branch-free (stick and slip both computed, then selected), so
  * that hyb_contacts_eval's loop vectorises.  Same operations in the same order as
  * hyb_slider: the selected values are bitwise the same. */
@@ -158,10 +85,12 @@ static inline void slider1_select(double k, double gamma, double f_c, double x0,
 
 /* Scratch blocks of hyb_contacts_eval (HYB_CONTACT_SCRATCH blocks of `stride` doubles). */
 enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, E0 = S0 + HYB_SPRING_LEN,
-       OUT0 = E0 + HYB_SPRING_LEN, N_BLOCKS = OUT0 + 10 };
+       VM0 = E0 + HYB_SPRING_LEN, FN = VM0 + HYB_SPRING_LEN, OUT0, N_BLOCKS = OUT0 + 10 };
 _Static_assert(N_BLOCKS == HYB_CONTACT_SCRATCH, "scratch blocks of hyb_contacts_eval");
 
-/* The C-SDS laws (sections 2-3) on contiguous arrays of pairs: no gathers, no branches. */
+/* The laws of sections 2-3 on contiguous arrays of pairs: no gathers, no branches.  Writes
+ * the C-SDS spring rates (E), the relative velocities v_t, v_r, w_s and clamped F_n of
+ * classic SDS's reset (VM, FN), the reactions and the overlap (OUT). */
 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int stride) {
     const double k_n = p->k_n, g_n = p->gamma_n, k_t = p->k_t, g_t = p->gamma_t,
@@ -179,6 +108,10 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
     double *restrict e0 = B(E0), *restrict e1 = B(E0 + 1), *restrict e2 = B(E0 + 2),
                      *restrict e3 = B(E0 + 3), *restrict e4 = B(E0 + 4), *restrict e5 = B(E0 + 5),
                      *restrict e6 = B(E0 + 6);
+    double *restrict m0 = B(VM0), *restrict m1 = B(VM0 + 1), *restrict m2 = B(VM0 + 2),
+                     *restrict m3 = B(VM0 + 3), *restrict m4 = B(VM0 + 4),
+                     *restrict m5 = B(VM0 + 5), *restrict m6 = B(VM0 + 6);
+    double *restrict fn = B(FN);
     double *restrict Fx = B(OUT0), *restrict Fy = B(OUT0 + 1), *restrict Fz = B(OUT0 + 2);
     double *restrict Tix = B(OUT0 + 3), *restrict Tiy = B(OUT0 + 4), *restrict Tiz = B(OUT0 + 5);
     double *restrict Tjx = B(OUT0 + 6), *restrict Tjy = B(OUT0 + 7), *restrict Tjz = B(OUT0 + 8);
@@ -221,6 +154,14 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
         e4[c] = on ? g4 - cr * n1 : 0.0;
         e5[c] = on ? g5 - cr * n2 : 0.0;
         e6[c] = on ? g6 : 0.0;
+        m0[c] = on ? vt0 : 0.0;
+        m1[c] = on ? vt1 : 0.0;
+        m2[c] = on ? vt2 : 0.0;
+        m3[c] = on ? vr0 : 0.0;
+        m4[c] = on ? vr1 : 0.0;
+        m5[c] = on ? vr2 : 0.0;
+        m6[c] = on ? ws : 0.0;
+        fn[c] = on ? f_n : 0.0;
         /* forces and torques (section 3, "Application") */
         const double xt0 = n1 * ft2 - n2 * ft1, xt1 = n2 * ft0 - n0 * ft2, xt2 = n0 * ft1 - n1 * ft0;
         const double xr0 = n1 * fr2 - n2 * fr1, xr1 = n2 * fr0 - n0 * fr2, xr2 = n0 * fr1 - n1 * fr0;
@@ -241,8 +182,8 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
 }
 
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
-                       const double *u, const double *sp, double *dsp, double *b, int stride,
-                       const double **out) {
+                       const double *u, const double *sp, double *dsp, double *vmid,
+                       double *fnmid, double *b, int stride, const double **out) {
     const double *x = u, *y = u + n, *z = u + 2 * n, *vx = u + 3 * n, *vy = u + 4 * n,
                  *vz = u + 5 * n, *wx = u + 6 * n, *wy = u + 7 * n, *wz = u + 8 * n;
     double *blk[N_BLOCKS];
@@ -265,8 +206,17 @@ void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj
             blk[S0 + q][c] = sp[(size_t)c * HYB_SPRING_LEN + q];
     }
     contacts_kernel(p, nc, b, stride);
-    for (int c = 0; c < nc; c++) /* back to the per-contact layout of the springs */
-        for (int q = 0; q < HYB_SPRING_LEN; q++)
-            dsp[(size_t)c * HYB_SPRING_LEN + q] = blk[E0 + q][c];
+    if (!p->classic_sds) {
+        for (int c = 0; c < nc; c++) /* back to the per-contact layout of the springs */
+            for (int q = 0; q < HYB_SPRING_LEN; q++)
+                dsp[(size_t)c * HYB_SPRING_LEN + q] = blk[E0 + q][c];
+    } else { /* classic SDS: springs are not ODE state; keep what the reset needs */
+        memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double));
+        for (int c = 0; c < nc; c++) {
+            for (int q = 0; q < HYB_SPRING_LEN; q++)
+                vmid[(size_t)c * HYB_SPRING_LEN + q] = blk[VM0 + q][c];
+            fnmid[c] = blk[FN][c];
+        }
+    }
     *out = blk[OUT0];
 }

@@ -13,7 +13,7 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
               double *dsp) {
     const int n = w->n;
     const double *x = u, *y = u + n, *z = u + 2 * n;
-    const double *v = u + 3 * n, *om = u + 6 * n;
+    const double *v = u + 3 * n;
     double *F = du + 3 * n, *T = du + 6 * n;
     memcpy(du, v, 3 * (size_t)n * sizeof(double)); /* dx/dt = v */
     memset(F, 0, 6 * (size_t)n * sizeof(double));
@@ -22,29 +22,8 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
     /* contacts: the laws of every candidate pair, then their sums in contact order */
     const int nc = w->nc, cap = w->cap;
-    const double *co = w->cscr; /* F_i, T_i, T_j, xi: blocks of cap doubles */
-    if (!p->classic_sds) {
-        hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->cscr, cap, &co);
-    } else {
-        double *buf = w->cscr;
-        for (int c = 0; c < nc; c++) {
-            int i = w->ci[c], j = w->cj[c];
-            double r_ij[3] = {x[i] - x[j], y[i] - y[j], z[i] - z[j]};
-            double v_ij[3] = {v[i] - v[j], v[n + i] - v[n + j], v[2 * n + i] - v[2 * n + j]};
-            double w_i[3] = {om[i], om[n + i], om[2 * n + i]};
-            double w_j[3] = {om[j], om[n + j], om[2 * n + j]};
-            double Fi[3], Ti[3], Tj[3];
-            buf[9 * cap + c] = hyb_contact_pair_classic(
-                p, r_ij, v_ij, w_i, w_j, sp + (size_t)c * HYB_SPRING_LEN, Fi, Ti, Tj,
-                w->vmid + (size_t)c * HYB_SPRING_LEN, w->fnmid + c);
-            for (int a = 0; a < 3; a++) {
-                buf[a * cap + c] = Fi[a];
-                buf[(3 + a) * cap + c] = Ti[a];
-                buf[(6 + a) * cap + c] = Tj[a];
-            }
-        }
-        memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double)); /* not ODE state */
-    }
+    const double *co; /* F_i, T_i, T_j, xi: blocks of cap doubles */
+    hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->vmid, w->fnmid, w->cscr, cap, &co);
     for (int c = 0; c < nc; c++) {
         double xi = co[9 * cap + c];
         if (!(xi > 0.0)) continue;

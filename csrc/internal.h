@@ -67,24 +67,16 @@ typedef struct {
     hyb_frozen fz;
 } hyb_ws;
 
-/* contact.c: the C-SDS force laws of all candidate pairs at once, vectorised over pairs.
- * Fills the spring rates dsp; *out points to 10 blocks of `stride` doubles inside the
- * scratch b (HYB_CONTACT_SCRATCH blocks of stride doubles, stride >= nc): F_i (3), T_i (3),
- * T_j (3) and the overlap xi, all but xi zero where xi <= 0.  F_i is the force on i (on j:
- * -F_i). */
-#define HYB_CONTACT_SCRATCH 36
+/* contact.c: the contact laws of all candidate pairs at once (sections 2-3), vectorised
+ * over pairs.  C-SDS: fills the spring rates dsp.  Classic SDS: dsp is zero, and vmid (v_t,
+ * v_r, w_s) and fnmid (clamped F_n) receive what the springs' reset needs.  *out points to
+ * 10 blocks of `stride` doubles inside the scratch b (HYB_CONTACT_SCRATCH blocks of stride
+ * doubles, stride >= nc): F_i (3), T_i (3), T_j (3) and the overlap xi, all but xi zero
+ * where xi <= 0.  F_i is the force on i (on j: -F_i). */
+#define HYB_CONTACT_SCRATCH 44
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
-                       const double *u, const double *sp, double *dsp, double *b, int stride,
-                       const double **out);
-
-/* contact.c: the classic-SDS force laws of one pair (Luding's reaction at the fixed
- * springs, section 3); the same reactions as the C-SDS laws.  Returns the overlap xi and
- * the relative velocities v_t, v_r, w_s (vrel) and clamped F_n (fn) of the springs' reset;
- * all outputs zero when xi <= 0. */
-double hyb_contact_pair_classic(const hyb_params *p, const double r_ij[3],
-                                const double v_ij[3], const double w_i[3], const double w_j[3],
-                                const double *spring, double F_i[3], double T_i[3],
-                                double T_j[3], double *vrel, double *fn);
+                       const double *u, const double *sp, double *dsp, double *vmid,
+                       double *fnmid, double *b, int stride, const double **out);
 
 /* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);

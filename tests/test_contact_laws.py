@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from conftest import contact_duration, head_on, pade_restitution, restitution
@@ -109,12 +111,12 @@ def test_contact_forces_obey_newton_and_total_torque_vanishes(classic: bool) -> 
     assert loaded >= 5
 
 
-def _spring_rates_reference(params: ph.ContactParams,
-                            st: core.State) -> tuple[np.ndarray, int, int]:  # fmt: skip
-    """C-SDS spring rates of every listed pair from physics.md section 3, in Python, each
-    slider through the core's scalar hyb_slider; zero for pairs that do not touch.  Also
-    the numbers of sliding springs that stick and that slip."""
-    out = np.zeros_like(st.springs)
+def _contact_reference(params: ph.ContactParams, st: core.State) -> dict[str, Any]:
+    """Forces, torques and C-SDS spring rates of disjoint listed pairs from physics.md
+    sections 2-3, in Python (each slider through the core's scalar hyb_slider); zero for
+    pairs that do not touch.  Also the numbers of sliding springs that stick and slip."""
+    F, T = np.zeros_like(st.pos), np.zeros_like(st.pos)
+    rates = np.zeros_like(st.springs)
     stick = slip = 0
     for c, (i, j) in enumerate(st.pairs):
         r_ij, v_ij = st.pos[i] - st.pos[j], st.vel[i] - st.vel[j]
@@ -130,37 +132,45 @@ def _spring_rates_reference(params: ph.ContactParams,
         wd = st.omega[i] - st.omega[j]
         v_r = params.rolling_radius * np.cross(wd, n)
         s = st.springs[c]
-        _, d_t = core.slider(params.k_t, params.gamma_t, params.mu_t * f_n, s[:3], v_t)
+        f_t, d_t = core.slider(params.k_t, params.gamma_t, params.mu_t * f_n, s[:3], v_t)
         sticks = np.linalg.norm(params.k_t * s[:3] + params.gamma_t * v_t) <= params.mu_t * f_n
         stick, slip = stick + sticks, slip + (not sticks)
-        _, d_r = core.slider(params.k_r, params.gamma_r, params.mu_r * f_n, s[3:6], v_r)
+        f_r, d_r = core.slider(params.k_r, params.gamma_r, params.mu_r * f_n, s[3:6], v_r)
         f_s = params.mu_s * f_n * params.torsion_length
-        _, d_s = core.slider(params.k_s, params.gamma_s, f_s, s[6:], [n @ wd])
-        out[c, :3] = d_t - (s[:3] @ v_ij) / r * n  # kept in the rotating tangent plane
-        out[c, 3:6] = d_r - (s[3:6] @ v_ij) / r * n
-        out[c, 6] = d_s[0]
-    return out, stick, slip
+        tau_s, d_s = core.slider(params.k_s, params.gamma_s, f_s, s[6:], [n @ wd])
+        rates[c, :3] = d_t - (s[:3] @ v_ij) / r * n  # kept in the rotating tangent plane
+        rates[c, 3:6] = d_r - (s[3:6] @ v_ij) / r * n
+        rates[c, 6] = d_s[0]
+        # section 3, "Application"
+        F[i], F[j] = f_n * n + f_t, -(f_n * n + f_t)
+        common = -a * np.cross(n, f_t)
+        roll = params.rolling_radius * np.cross(n, f_r)
+        T[i] = common + roll + tau_s[0] * n
+        T[j] = common - roll - tau_s[0] * n
+    return {"F": F, "T": T, "rates": rates, "stick": stick, "slip": slip}
 
 
 def test_all_pairs_contact_kernel_matches_the_single_pair_laws() -> None:
-    """The C-SDS contact laws run vectorised over all pairs (contact.c): their forces and
-    torques are bitwise those of the single-pair path (the classic-SDS run gives the same
-    reactions, section 3), and the spring rates match section 3 evaluated pair by pair.
-    Stick and slip, loaded, clamped and separated pairs all occur."""
+    """The contact laws run vectorised over all pairs (contact.c): forces, torques and
+    spring rates match sections 2-3 evaluated pair by pair; classic SDS has the same
+    reactions and no spring rates.  Stick and slip, loaded, clamped and separated pairs
+    all occur."""
     rng = np.random.default_rng(11)
     st = _random_contact_state(rng, 40)
+    st.charge[:] = 0.0  # contacts only
     st.springs[:] = rng.normal(scale=rng.choice([1e-5, 1e-3, 1e-1], (40, 1)), size=(40, 7))
     st.pos[1::2][:4] += 0.01 * (st.pos[1::2][:4] - st.pos[::2][:4])  # 4 pairs apart
     st.vel[40:] *= 1e-3  # slow pairs stick, fast ones slip
     st.omega[40:] *= 1e-3
     params = ph.ContactParams()
     F, T, ds = core.forces(params, st)
-    F_c, T_c, _ = core.forces(ph.ContactParams(classic_sds=True), st)
-    assert np.array_equal(F, F_c) and np.array_equal(T, T_c)
-    ref, stick, slip = _spring_rates_reference(params, st)
-    assert np.allclose(ds, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
-    assert np.all(ds[:4] == 0.0) and np.all(ref[:4] == 0.0)
-    assert stick >= 5 and slip >= 5
+    ref = _contact_reference(params, st)
+    for got, want in ((F, ref["F"]), (T, ref["T"]), (ds, ref["rates"])):
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+    assert np.all(ds[:4] == 0.0) and np.all(F[:8] == 0.0) and np.all(T[:8] == 0.0)
+    assert ref["stick"] >= 5 and ref["slip"] >= 5
+    F_c, T_c, ds_c = core.forces(ph.ContactParams(classic_sds=True), st)
+    assert np.array_equal(F, F_c) and np.array_equal(T, T_c) and np.all(ds_c == 0.0)
 
 
 def test_coulomb_force_is_the_pairwise_inverse_square_law() -> None:
