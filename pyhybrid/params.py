@@ -173,7 +173,14 @@ class ContactParams:
     def resolved(self, mode: str) -> ContactParams:
         """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
-        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1)."""
+        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1).
+
+        Raises
+        ------
+        ValueError
+            ``mode`` is not "paper" or "fast"."""
+        if mode not in ("paper", "fast"):
+            raise ValueError(f"mode must be 'paper' or 'fast', got {mode!r}")
         out = self
         if self.dt_normal_speed is None:
             out = replace(out, dt_normal_speed=mode == "fast")

@@ -51,7 +51,8 @@ def test_dem_population_end_to_end(tmp_path):
     # fast mode: a pass-by that never comes within the switch gap is rigid throughout (no
     # resolved DEM step); every collision in which the bodies touch runs the DEM
     touched = ev.touched.astype(bool)
-    assert np.all(ev.steps[touched] > 0) and np.all(ev.steps >= 0) and touched.sum() >= 3
+    assert np.all(ev.steps[touched] > 0) and touched.sum() >= 3
+    assert np.all(ev.outcome[ev.steps == 0] == "miss")  # only pass-bys skip the DEM
     assert np.all(ev.simulated_time > 0) and np.all(ev.wall_time > 0)
     assert np.all(ev.impact_parameter >= 0) and np.all(np.isfinite(ev.energy_dissipated))
     dimers = (ev.size_i == 2) & (ev.size_j == 2)

@@ -141,3 +141,5 @@ def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
     assert largest["fast", 2.0] == bound
     with pytest.raises(ValueError, match="fast_dt_factor"):
         ph.ContactParams(fast_dt_factor=0.5)
+    with pytest.raises(ValueError, match="mode must be"):
+        p.resolved("fsat")
