@@ -47,9 +47,9 @@ sections 8-9).  Natural units of physics.md section 0 unless stated otherwise.
     it off is meant for tests against the fixed-volume analytic solution.
 ``collision_mode`` : str, default "fast"
     Mode of the collision core (``pyhybrid.collide(mode=...)``, architecture.md): "fast"
-    (rigid-body phases down to the switch gap and the normal-speed step rule by default,
-    whose populations bench/compare_ensembles.py cannot tell from paper mode's) or "paper"
-    (the paper's method).
+    (rigid-body phases down to the switch gap, the normal-speed step rule and the largest
+    step 2 x dt_max by default, whose populations bench/compare_ensembles.py cannot tell
+    from paper mode's) or "paper" (the paper's method).
 ``checkpoint_every_collisions`` : int >= 0, default 1000
     Write a checkpoint after this many KMC events (0: never on a count).
 ``checkpoint_every_seconds`` : number >= 0 [s wall clock], default 600

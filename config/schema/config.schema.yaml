@@ -102,7 +102,7 @@ properties:
         description: >
           Mode of the collision core: `fast` (adaptive rigid-body phases while the
           agglomerates are quiescent and farther apart than the switch gap, the resolved DEM
-          elsewhere; its populations cannot be told from paper mode's, see the README
+          elsewhere with a largest step of fast_dt_factor x dt_max; its populations cannot be told from paper mode's, see the README
           "Population-level equivalence") or `paper` (the paper's method: resolved DEM with
           freezing).
       checkpoint_every_collisions:
