@@ -56,11 +56,12 @@ import pyhybrid as ph
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_dt2`` is fast mode with its defaults (the KMC default: switch gap, normal-speed
-#: step rule, fast_dt_factor 2), ``fast_gap_normal_dt`` the default before it (largest step
-#: dt_max), ``fast`` the fast mode soft within the paper's freezing window with the paper's
-#: step rule (the first default).
-_DT1 = {"fast_dt_factor": 1.0}
+#: ``fast_split2`` is fast mode with its defaults (the KMC default: switch gap, normal-speed
+#: step rule, fast_dt_factor 2, Coulomb impulses every 2 steps), ``fast_dt2`` the default
+#: before it (Coulomb inside every step), ``fast_gap_normal_dt`` the one before that (largest
+#: step dt_max), ``fast`` the fast mode soft within the paper's freezing window with the
+#: paper's step rule (the first default).
+_DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -68,7 +69,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_gap": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": False, **_DT1}),
     "fast_gap_normal_dt": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True, **_DT1}),
     "fast_dt2": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                          "fast_dt_factor": 2.0}),  # fmt: skip
+                          "fast_dt_factor": 2.0, "fast_coulomb_every": 0}),  # fmt: skip
+    "fast_split2": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
+                             "fast_dt_factor": 2.0, "fast_coulomb_every": 2}),  # fmt: skip
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

@@ -64,6 +64,37 @@ baseline x86-64 instruction set (scalar SSE2 in its coul/cut loop), while our Co
 picks an AVX2 or AVX-512 clone at run time (csrc/coulomb.c); a LAMMPS built from source for
 the machine could be faster.
 
+Coulomb splitting (``--coulomb-every M``, M > 0; default 0 = everything above, unchanged):
+
+- ours: fast mode (``mode="fast"``) with ``ContactParams(fast_coulomb_every=M,
+  switch_gap=1e3)``: the Coulomb forces of the non-near pairs (all but the contact candidates)
+  are summed once every M midpoint steps and applied as impulses at the ends of those M steps
+  (Strang splitting, impulse r-RESPA); the contact forces and the Coulomb forces of the near
+  pairs are in every midpoint step.  The switch gap, far larger than the initial gap, keeps
+  the whole run in the resolved DEM (no rigid-body phase); the run is checked to have had no
+  rigid steps and exactly the requested number of resolved steps.  Fast mode also takes its
+  own largest step (``fast_dt_factor``) and step rule; LAMMPS again gets our mean step.  The
+  CPU time of our loop is that of the K-step call less a call of one Coulomb period (M steps).
+- LAMMPS: the "full" run above (velocity Verlet, all forces every step) and "full_respa", the
+  same input with ``run_style respa 2 M hybrid 1 2``: granular (sub-style 1) on the inner
+  level, coul/cut (sub-style 2) on the outer level, M inner steps per outer step; the outer
+  step is ``timestep``, so it is M x our mean step, and the run is K / M outer steps (the
+  step count K is made a multiple of M).  The log is checked for "Respa levels", and every
+  LAMMPS time is reported per inner step.
+- fairness: LAMMPS' rRESPA is the same splitting as ours, half-kicks of the outer-level
+  (Coulomb) forces at the ends of M inner velocity-Verlet steps of the inner-level (contact)
+  forces, so both do one O(N^2) Coulomb sum per M steps.  What remains different: our inner
+  step is the explicit midpoint step with two contact evaluations, LAMMPS' is velocity Verlet
+  with one; the Coulomb forces of our near pairs (the contact candidates) are on the inner
+  level, LAMMPS puts all Coulomb on the outer level.
+- reported: per step only.  A "force evaluation" is no longer one thing (per step: ours 2
+  contact evaluations + 1/M Coulomb sums; LAMMPS Verlet 1 + 1; LAMMPS rRESPA 1 + 1/M), so no
+  per-evaluation ratio is formed: the ratios are LAMMPS' time per (inner) step / ours, against
+  LAMMPS' Verlet and against its rRESPA, from wall and CPU times as above; pair/s = Coulomb
+  sums per step x P / step time.  The measurements and checks listed under "Also measured"
+  stay as without the splitting; the force check of the initial state is repeated for the
+  rRESPA input.
+
 LAMMPS comes from a separate environment or from the interpreter that runs this script::
 
     python -m venv LMPENV && LMPENV/bin/pip install 'lammps[mpi]'
@@ -77,6 +108,7 @@ Usage::
     python bench/compare_lammps.py [--json PATH] [--sizes 200,1000,2000] [--steps K]
                                    [--repeats R] [--seed S] [--q Q] [--v V]
                                    [--lammps-python PATH] [--lammps-skin SKIN]
+                                   [--coulomb-every M]
 """
 
 from __future__ import annotations
@@ -104,6 +136,21 @@ DEFAULT_PAIR_STEP_BUDGET = 4e8  #: steps * P per measurement for the automatic s
 DIMER_SPEED = 1.111  #: default free speed [d/tau] (two dimers, oc07_intermediate, section 8)
 EVALS_PER_STEP = {"ours": 2, "lammps": 1}  #: explicit midpoint vs velocity Verlet
 _EVAL_RATIO = EVALS_PER_STEP["ours"] / EVALS_PER_STEP["lammps"]
+SPLIT_SWITCH_GAP = 1e3  #: [d] > any initial gap: fast mode stays in the resolved DEM
+SPLIT_DEFINITIONS = {  #: the JSON record's definitions with --coulomb-every M > 0
+    "coulomb_every": "M: ours fast mode with fast_coulomb_every = M, LAMMPS full_respa = "
+    "run_style respa 2 M hybrid 1 2 (granular inner, coul/cut outer), timestep M x dt, "
+    "steps / M outer steps",
+    "step_time": "per (inner) step; no eval_time and no per-evaluation ratio",
+    "contact_evals_per_step": "ours 2 (midpoint), LAMMPS 1",
+    "coulomb_sums_per_step": "ours 1/M (far pairs; near pairs every step), LAMMPS Verlet 1, "
+    "rRESPA 1/M",
+    "pair_evals_per_second": "coulomb_sums_per_step * P / step time",
+    "ratio_per_step": "LAMMPS Verlet step_time / our step_time",
+    "respa_ratio_per_step": "LAMMPS rRESPA step_time per inner step / our step_time",
+    "cpu_*": "the same from CPU times (our loop: CPU time of the K-step call less that of a "
+    "call of one Coulomb period, M steps)",
+}
 
 INSTALL_HINT = """\
 LAMMPS is not importable by {python}.
@@ -210,8 +257,13 @@ def _write_data(path: str, sysd: dict[str, Any], margin: float) -> float:
 
 def lammps_input(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], data: str,
                  rc: float) -> list[str]:  # fmt: skip
-    """The LAMMPS commands of one measurement (variant: full, coul or granular)."""
+    """The LAMMPS commands of one measurement (variant: full, full_respa, coul or granular).
+    full_respa: rRESPA with cfg["respa_inner_steps"] = M inner steps per outer step, the
+    outer step (LAMMPS' timestep) M x sysd["dt"]; run it for sysd["steps"] / M steps."""
     n = len(sysd["pos"])
+    inner = int(cfg.get("respa_inner_steps") or 0) if variant == "full_respa" else 1
+    if inner < 1 or sysd["steps"] % inner:
+        raise ValueError(f"{variant}: {sysd['steps']} steps are no multiple of {inner}")
     p = cfg["params"]
     one = n + 16  # neighbours of one atom: all others for the Coulomb list
     gran = (
@@ -232,9 +284,9 @@ def lammps_input(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], data: 
         "set group all mass 1.0",
         f"neighbor {cfg['skin']!r} bin",
         f"neigh_modify delay 0 every 1 check yes one {one} page {max(100000, 10 * one)}",
-        f"timestep {sysd['dt']!r}",
+        f"timestep {inner * sysd['dt']!r}",
     ]
-    if variant == "full":
+    if variant in ("full", "full_respa"):
         cmds += [f"pair_style hybrid/overlay granular coul/cut {rc!r}",
                  f"pair_coeff * * granular {gran}", "pair_coeff * * coul/cut"]  # fmt: skip
     elif variant == "coul":
@@ -243,8 +295,10 @@ def lammps_input(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], data: 
         cmds += ["pair_style granular", f"pair_coeff * * {gran}"]
     else:
         raise ValueError(variant)
-    if variant == "full":
+    if variant in ("full", "full_respa"):
         cmds.append("fix integrate all nve/sphere")
+    if variant == "full_respa":  # granular (sub-style 1) inner, coul/cut (2) outer level
+        cmds.append(f"run_style respa 2 {inner} hybrid 1 2")
     # else no time integration: the state stays the initial one and every step is one force
     # evaluation of that pair style alone (Coulomb without contacts would collapse the
     # agglomerates, contacts without Coulomb would spring them apart)
@@ -252,7 +306,7 @@ def lammps_input(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], data: 
         "compute erot all erotate/sphere",
         "thermo_style custom step ke c_erot pe",
         "thermo_modify norm no",
-        f"thermo {sysd['steps']}",
+        f"thermo {sysd['steps'] // inner}",
     ]
     return cmds
 
@@ -269,6 +323,7 @@ def _parse_log(path: str) -> dict[str, Any]:
         raise RuntimeError(f"no 'Loop time' in the LAMMPS log:\n{text[-2000:]}")
     m = loops[-1]
     tail = text[m.start() :]
+    respa = re.search(r"Respa levels:\n((?:[ \t]+\d+ = .*\n)+)", text)
     out: dict[str, Any] = {"loop_time": float(m.group(1)), "procs": int(m.group(2)),
                            "steps": int(m.group(3))}  # fmt: skip
     cpu = re.search(r"([\d.]+)% CPU use", tail)
@@ -285,6 +340,10 @@ def _parse_log(path: str) -> dict[str, Any]:
         s = re.search(pat, tail)
         if s:
             out[key] = int(s.group(1))
+    if respa:  # e.g. {"1": "bond ... hybrid-1", "2": "hybrid-2 kspace"}
+        out["respa_levels"] = dict(
+            ln.strip().split(" = ", 1) for ln in respa.group(1).splitlines() if ln.strip()
+        )
     return out
 
 
@@ -305,8 +364,9 @@ def _lammps_measure(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], tmp
             f, t = lmp.gather_atoms("f", 1, 3), lmp.gather_atoms("torque", 1, 3)
             out["forces0"] = [list(f[3 * k : 3 * k + 3]) for k in range(n)]
             out["torques0"] = [list(t[3 * k : 3 * k + 3]) for k in range(n)]
+        inner = int(cfg["respa_inner_steps"]) if variant == "full_respa" else 1
         t0 = time.perf_counter()
-        lmp.command(f"run {sysd['steps']}")
+        lmp.command(f"run {sysd['steps'] // inner}")
         out["wall_run"] = time.perf_counter() - t0
         out["natoms_end"] = lmp.get_natoms()
         out["ke_end"] = lmp.get_thermo("ke")
@@ -315,6 +375,13 @@ def _lammps_measure(variant: str, sysd: dict[str, Any], cfg: dict[str, Any], tmp
     finally:
         lmp.close()
     out.update(_parse_log(log))
+    if variant == "full_respa":  # LAMMPS counts outer steps: report per inner step
+        levels = out.get("respa_levels", {})
+        if "hybrid-1" not in levels.get("1", "") or "hybrid-2" not in levels.get("2", ""):
+            raise RuntimeError(f"rRESPA was not active as asked (Respa levels {levels})")
+        out["inner_steps_per_outer"] = inner
+        out["outer_steps"] = out["steps"]
+        out["steps"] = out["outer_steps"] * inner
     out["commands"] = [c.replace(data, "SYSTEM.data") for c in cmds]
     return out
 
@@ -366,6 +433,13 @@ def _sizes(text: str) -> list[int]:
     return sizes
 
 
+def _nonneg_int(text: str) -> int:
+    k = int(text)
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return k
+
+
 def _pos_int(text: str) -> int:
     k = int(text)
     if k < 1:
@@ -412,10 +486,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=0.3,
         help="LAMMPS neighbour skin [d] (default %(default)s)",
     )
+    p.add_argument("--coulomb-every", type=_nonneg_int, default=0, metavar="M",
+                   help="Coulomb splitting: ours in fast mode with fast_coulomb_every=M, "
+                        "LAMMPS with velocity Verlet and with rRESPA (M inner steps per "
+                        "outer step); per-step ratios only (default 0: no splitting)")  # fmt: skip
     p.add_argument("--lammps-worker", nargs=2, metavar=("IN", "OUT"), help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.lammps_worker is None and not (args.v > 0 and math.isfinite(args.v)):
         p.error("--v must be positive")
+    k = args.coulomb_every
+    if k > 0 and args.steps is not None and args.steps % k:
+        p.error(f"--steps must be a multiple of --coulomb-every {k}, got {args.steps}")
     return args
 
 
@@ -423,7 +504,9 @@ def step_count(n_total: int, args: argparse.Namespace) -> int:
     if args.steps is not None:
         return int(args.steps)
     pairs = n_total * (n_total - 1) // 2
-    return int(min(10_000, max(100, round(args.pair_step_budget / pairs))))
+    steps = int(min(10_000, max(100, round(args.pair_step_budget / pairs))))
+    k = args.coulomb_every
+    return max(k, k * round(steps / k)) if k > 0 else steps  # a multiple of M for rRESPA
 
 
 def build_system(n_total: int, args: argparse.Namespace, params: Any) -> dict[str, Any]:
@@ -506,9 +589,11 @@ def _time_call(fn: Any, min_time: float = 0.1, repeats: int = 5) -> tuple[float,
     return wall, cpu
 
 
-def ours_once(sysd: dict[str, Any], steps: int, params: Any) -> dict[str, Any]:
+def ours_once(sysd: dict[str, Any], steps: int, params: Any, mode: str = "paper",
+              cpu_base_steps: int = 1) -> dict[str, Any]:  # fmt: skip
     """One measurement of our collision loop: K steps through pyhybrid.collide (wall time of
-    the core's loop), and the process CPU time of the loop."""
+    the core's loop), and the process CPU time of the loop (the whole call less one of
+    cpu_base_steps steps).  In fast mode the run must stay in the resolved DEM throughout."""
     import pyhybrid as ph
     from pyhybrid import core
 
@@ -520,14 +605,18 @@ def ours_once(sysd: dict[str, Any], steps: int, params: Any) -> dict[str, Any]:
         objects of pyhybrid.collide) and the core's wall time of its loop."""
         c0 = time.process_time()
         r = core.collide_raw(params, *bodies, sysd["v"], sysd["impact_parameter"],
-                             *sysd["rotations"], max_steps=k)  # fmt: skip
-        return time.process_time() - c0, r.stats["wall_time_resolved"]
+                             *sysd["rotations"], mode=mode, max_steps=k)  # fmt: skip
+        cpu = time.process_time() - c0
+        _check_resolved(r.stats, k, mode)
+        return cpu, r.stats["wall_time_resolved"]
 
     res = ph.collide(sysd["a"], sysd["b"], sysd["v"], impact_parameter=sysd["impact_parameter"],
-                     rotations=sysd["rotations"], params=params, max_steps=steps)  # fmt: skip
-    # CPU time of the loop alone: a K-step call less a 1-step call (same setup and output);
-    # the core itself reports only wall time
-    (cpu_k, wall_k), (cpu_1, wall_1) = raw(steps), raw(1)
+                     rotations=sysd["rotations"], params=params, mode=mode,
+                     max_steps=steps)  # fmt: skip
+    _check_resolved(res.stats, steps, mode)
+    # CPU time of the loop alone: a K-step call less a short call (same setup and output:
+    # 1 step, or one Coulomb period with the splitting); the core reports only wall time
+    (cpu_k, wall_k), (cpu_1, wall_1) = raw(steps), raw(cpu_base_steps)
     s = res.stats
     return {
         "steps": s["steps"],
@@ -536,6 +625,7 @@ def ours_once(sysd: dict[str, Any], steps: int, params: Any) -> dict[str, Any]:
         "call_wall_time": s["wall_time"],
         "cpu_time": cpu_k,
         "cpu_time_1_step": cpu_1,
+        "cpu_base_steps": cpu_base_steps,
         "loop_cpu_time": cpu_k - cpu_1,
         "loop_cpu_use": (cpu_k - cpu_1) / (wall_k - wall_1),
         "simulated_time": s["simulated_time"],
@@ -543,7 +633,21 @@ def ours_once(sysd: dict[str, Any], steps: int, params: Any) -> dict[str, Any]:
         "energies_initial": s["energies_initial"],
         "energies_final": s["energies_final"],
         "n_fragments": s["n_fragments"],
+        "resolved_steps": s["resolved_steps"],
+        "rigid_steps": s["rigid_steps"],
     }
+
+
+def _check_resolved(stats: dict[str, Any], steps: int, mode: str) -> None:
+    """Fast mode: the whole run must be resolved DEM steps (no rigid-body phase), exactly the
+    number asked for, or the step would not be the one LAMMPS integrates."""
+    if mode == "paper":
+        return
+    if stats["rigid_steps"] != 0 or stats["resolved_steps"] != steps:
+        raise RuntimeError(
+            f"fast mode ran {stats['resolved_steps']} resolved and {stats['rigid_steps']} "
+            f"rigid steps, not {steps} resolved ones (raise the switch gap)"
+        )
 
 
 def ours_summary(sysd: dict[str, Any], runs: list[dict[str, Any]], params: Any,
@@ -559,7 +663,8 @@ def ours_summary(sysd: dict[str, Any], runs: list[dict[str, Any]], params: Any,
         "runs": runs,
         "steps": best["steps"],
         "step_time": best["loop_time"] / best["steps"],
-        "cpu_step_time": cpu_best["loop_cpu_time"] / max(cpu_best["steps"] - 1, 1),
+        "cpu_step_time": cpu_best["loop_cpu_time"]
+        / max(cpu_best["steps"] - cpu_best["cpu_base_steps"], 1),
         "cpu_use": cpu_best["loop_cpu_use"],
         "mean_dt": runs[0]["simulated_time"] / runs[0]["steps"],
         "force_routine_time": t_full[0] - overhead[0],
@@ -604,9 +709,22 @@ def _best(reps: list[dict[str, Any]]) -> dict[str, Any]:
     return min(reps, key=lambda r: r["loop_time"] / r["steps"])
 
 
+def _split_counts(name: str, coulomb_every: int) -> dict[str, Any]:
+    """Evaluations per step with the Coulomb splitting (M > 0): contact evaluations and
+    O(N^2) Coulomb sums; a single count per step does not exist, hence no eval_time."""
+    k = coulomb_every
+    contact, coul = {"ours": (2, 1 / k), "full": (1, 1), "full_respa": (1, 1 / k)}[name]
+    return {"evals_per_step": None, "contact_evals_per_step": contact,
+            "coulomb_sums_per_step": coul}  # fmt: skip
+
+
 def summarise(n_total: int, sysd: dict[str, Any], ours: dict[str, Any],
-              lmp: dict[str, Any] | None, params: Any) -> dict[str, Any]:  # fmt: skip
+              lmp: dict[str, Any] | None, params: Any,
+              coulomb_every: int = 0) -> dict[str, Any]:  # fmt: skip
+    """One row of the tables.  coulomb_every = M > 0: our run used the Coulomb splitting,
+    LAMMPS ran full (Verlet) and full_respa; only per-step ratios are formed."""
     pairs = n_total * (n_total - 1) // 2
+    split = coulomb_every > 0
     row: dict[str, Any] = {
         "n_total": n_total,
         "n_per_agglomerate": n_total // 2,
@@ -632,6 +750,11 @@ def summarise(n_total: int, sysd: dict[str, Any], ours: dict[str, Any],
             "runs": ours["runs"],
         },
     }
+    if split:
+        row["coulomb_every"] = coulomb_every
+        o = row["ours"]
+        o.update(_split_counts("ours", coulomb_every), eval_time=None)
+        o["pair_evals_per_second"] = o["coulomb_sums_per_step"] * pairs / o["step_time"]
     if lmp is None:
         return row
     var = lmp["variants"]
@@ -666,6 +789,13 @@ def summarise(n_total: int, sysd: dict[str, Any], ours: dict[str, Any],
                 {k: v for k, v in r.items() if k not in ("forces0", "torques0")} for r in reps
             ],  # fmt: skip
         }
+        if split and name in ("full", "full_respa"):
+            lr = row["lammps"][name]
+            lr.update(_split_counts(name, coulomb_every), eval_time=None)
+            lr["pair_evals_per_second"] = lr["coulomb_sums_per_step"] * pairs / lr["step_time"]
+            if name == "full_respa":
+                lr["respa_levels"] = b.get("respa_levels")
+                lr["outer_steps"] = b.get("outer_steps")
     o = row["ours"]
     fin = ours["runs"][0]["energies_final"]
     row["ours"]["energies_end"] = {"translational": fin["translational"],
@@ -673,12 +803,21 @@ def summarise(n_total: int, sysd: dict[str, Any], ours: dict[str, Any],
                                    "coulomb": fin["coulomb"]}  # fmt: skip
     if "full" in var:
         f = row["lammps"]["full"]
-        row["ratio_per_eval"] = f["eval_time"] / o["eval_time"]
+        if not split:
+            row["ratio_per_eval"] = f["eval_time"] / o["eval_time"]
         row["ratio_per_step"] = f["step_time"] / o["step_time"]
         if f["cpu_step_time"]:
             row["cpu_ratio_per_step"] = f["cpu_step_time"] / o["cpu_step_time"]
-            row["cpu_ratio_per_eval"] = row["cpu_ratio_per_step"] * _EVAL_RATIO
+            if not split:
+                row["cpu_ratio_per_eval"] = row["cpu_ratio_per_step"] * _EVAL_RATIO
         row["force_check"] = _force_check(sysd, var["full"][0], params, contacts=True)
+    if "full_respa" in var:
+        f = row["lammps"]["full_respa"]
+        row["respa_ratio_per_step"] = f["step_time"] / o["step_time"]
+        if f["cpu_step_time"]:
+            row["respa_cpu_ratio_per_step"] = f["cpu_step_time"] / o["cpu_step_time"]
+        row["respa_force_check"] = _force_check(sysd, var["full_respa"][0], params,
+                                                contacts=True)  # fmt: skip
     if "coul" in var:
         c = row["lammps"]["coul"]
         row["coulomb_only_ratio"] = c["per_step"]["pair"] / o["coulomb_routine_time"]
@@ -719,8 +858,16 @@ def _fmt(x: float | None, spec: str) -> str:
     return format(x, spec)
 
 
-def print_tables(rows: list[dict[str, Any]], compared: str) -> None:
+def print_tables(rows: list[dict[str, Any]], compared: str, coulomb_every: int = 0) -> None:
     print(f"\ncompared: {compared}")
+    if coulomb_every > 0:
+        _print_split_table(rows, coulomb_every)
+    else:
+        _print_step_table(rows)
+    _print_breakdown(rows, coulomb_every)
+
+
+def _print_step_table(rows: list[dict[str, Any]]) -> None:
     print(
         "time per force evaluation = time per step / evaluations per step "
         "(ours: explicit midpoint, 2; LAMMPS: velocity Verlet, 1)"
@@ -759,6 +906,71 @@ def print_tables(rows: list[dict[str, Any]], compared: str) -> None:
         "CPU time / wall time of the fastest loops (100 % = undisturbed; less: other work "
         "shared the CPU): " + "; ".join(use)
     )
+
+
+def _print_split_table(rows: list[dict[str, Any]], k: int) -> None:
+    """Per-step table of the Coulomb splitting: ours vs LAMMPS Verlet and rRESPA."""
+    print(f"Coulomb splitting, M = {k}: per step only; evaluations per step: ours (fast mode, "
+          f"midpoint) 2 contact + 1/{k} Coulomb sums, LAMMPS Verlet 1 + 1, LAMMPS rRESPA "
+          f"1 + 1/{k} (LAMMPS times per inner step)")  # fmt: skip
+    head = (f"{'N':>5} {'pairs':>8} {'steps':>6} {'dt':>8} | {'ours us/step':>12} "
+            f"{'pair/s':>8} | {'Verlet us/step':>14} {'pair/s':>8} {'ratio':>6} "
+            f"{'CPU r':>6} | {'rRESPA us/step':>14} {'pair/s':>8} {'ratio':>6} "
+            f"{'CPU r':>6}")  # fmt: skip
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        o = r["ours"]
+        lm = r.get("lammps", {})
+        f, fr = lm.get("full"), lm.get("full_respa")
+        print(f"{r['n_total']:>5} {r['pairs']:>8} {r['steps']:>6} {r['dt']:>8.2e} | "
+              f"{1e6 * o['step_time']:>12.1f} {o['pair_evals_per_second']:>8.2e} | "
+              f"{_fmt(f and 1e6 * f['step_time'], '14.1f')} "
+              f"{_fmt(f and f['pair_evals_per_second'], '8.2e')} "
+              f"{_fmt(r.get('ratio_per_step'), '6.2f')} "
+              f"{_fmt(r.get('cpu_ratio_per_step'), '6.2f')} | "
+              f"{_fmt(fr and 1e6 * fr['step_time'], '14.1f')} "
+              f"{_fmt(fr and fr['pair_evals_per_second'], '8.2e')} "
+              f"{_fmt(r.get('respa_ratio_per_step'), '6.2f')} "
+              f"{_fmt(r.get('respa_cpu_ratio_per_step'), '6.2f')}")  # fmt: skip
+    print(
+        "ratio = LAMMPS time per step / our time per step (> 1: ours is faster), from wall "
+        "times (fastest repeat); CPU r = the same from process CPU times of the loops; "
+        "pair/s = Coulomb sums per step x P / step time"
+    )
+    use = []
+    for r in rows:
+        lm = r.get("lammps", {})
+        parts = [f"ours {100 * r['ours']['cpu_use']:.0f} %"]
+        for name, label in (("full", "Verlet"), ("full_respa", "rRESPA")):
+            x = lm.get(name)
+            parts.append(f"{label} {_fmt(x and x['cpu_use'] and 100 * x['cpu_use'], '.0f')} %")
+        use.append(f"N={r['n_total']}: " + ", ".join(parts))
+    print(
+        "CPU time / wall time of the fastest loops (100 % = undisturbed; less: other work "
+        "shared the CPU): " + "; ".join(use)
+    )
+    print(f"\nLAMMPS rRESPA ({k} inner steps per outer step), microseconds per inner step:")
+    head = (f"{'N':>5} | {'Pair':>9} {'Neigh':>7} {'Modify':>7} {'Other':>7} {'builds':>6} "
+            f"{'danger':>6} | {'dF/F t=0':>8} | levels")  # fmt: skip
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        fr = r.get("lammps", {}).get("full_respa")
+        if not fr:
+            continue
+        ps = fr["per_step"]
+        lv = "; ".join(f"{a} = {b}" for a, b in (fr.get("respa_levels") or {}).items())
+        us = {key: 1e6 * ps[key] if key in ps else None for key in ("pair", "neigh", "modify",
+                                                                     "other")}  # fmt: skip
+        print(f"{r['n_total']:>5} | {_fmt(us['pair'], '9.1f')} {_fmt(us['neigh'], '7.1f')} "
+              f"{_fmt(us['modify'], '7.1f')} {_fmt(us['other'], '7.1f')} "
+              f"{_fmt(fr['neighbor_builds'], '6d')} {_fmt(fr['dangerous_builds'], '6d')} | "
+              f"{_fmt(r.get('respa_force_check', {}).get('rel_force_diff'), '8.1e')} | "
+              f"{lv}")  # fmt: skip
+
+
+def _print_breakdown(rows: list[dict[str, Any]], coulomb_every: int) -> None:
     print("\nwhere the time goes (microseconds per step, or per call for our routines):")
     head = (f"{'N':>5} | {'ours 1 eval':>11} {'ours Coul':>9} | {'LAMMPS Pair':>11} "
             f"{'Neigh':>7} {'Modify':>7} {'Other':>7} {'builds':>6} | {'coul/cut':>9} "
@@ -797,16 +1009,19 @@ def print_tables(rows: list[dict[str, Any]], compared: str) -> None:
     )
     print(
         "\nenergies after K steps (translational + rotational kinetic, Coulomb), "
-        "ours vs LAMMPS full:"
+        + ("ours vs LAMMPS full:" if coulomb_every <= 0 else "ours vs LAMMPS Verlet, rRESPA:")
     )
     for r in rows:
         f = r.get("lammps", {}).get("full") or r.get("lammps", {}).get("coul")
         if not f:
             continue
-        eo, el = r["ours"]["energies_end"], f["energies_end"]
+        eo = r["ours"]["energies_end"]
+        others = [f] + ([r["lammps"]["full_respa"]] if "full_respa" in r["lammps"] else [])
+        ends = [x["energies_end"] for x in others]
+        kin = ", ".join(f"{e['translational'] + e['rotational']:.6g}" for e in ends)
+        pot = ", ".join(f"{e['pair']:.8g}" for e in ends)
         print(f"  N = {r['n_total']}: kinetic {eo['translational'] + eo['rotational']:.6g} vs "
-              f"{el['translational'] + el['rotational']:.6g}, Coulomb {eo['coulomb']:.8g} vs "
-              f"{el['pair']:.8g}")  # fmt: skip
+              f"{kin}, Coulomb {eo['coulomb']:.8g} vs {pot}")  # fmt: skip
 
 
 def _load() -> list[float] | None:
@@ -838,12 +1053,21 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)  # fmt: skip
         return 2
 
+    from dataclasses import replace
+
     import numpy as np
 
     import pyhybrid as ph
     from pyhybrid import core
 
     params = ph.ContactParams()
+    split = args.coulomb_every
+    # the parameters and mode of our collision loop; params stays the force routines' set
+    if split > 0:
+        run_params, run_mode = replace(params, switch_gap=SPLIT_SWITCH_GAP,
+                                       fast_coulomb_every=split), "fast"  # fmt: skip
+    else:
+        run_params, run_mode = params, "paper"
     cfg = {
         "params": params.as_dict(),
         "repeats": args.repeats,
@@ -854,6 +1078,8 @@ def main(argv: list[str] | None = None) -> int:
         "x_gamma_t": params.gamma_t
         / (params.gamma_n * 0.5 * math.sqrt(0.25 * ph.static_overlap(args.q, params))),
     }
+    if split > 0:
+        cfg["respa_inner_steps"] = split
     try:
         probe = _run_worker(python, {"probe_only": True, "config": cfg})["lammps"]
     except (RuntimeError, OSError) as exc:
@@ -890,6 +1116,18 @@ def main(argv: list[str] | None = None) -> int:
     if not probe["has_nve_sphere"]:
         print("the LAMMPS build lacks fix nve/sphere: nothing to compare", file=sys.stderr)
         return 2
+    if split > 0:
+        if "full" not in variants:
+            print("--coulomb-every needs LAMMPS with GRANULAR and coul/cut", file=sys.stderr)
+            return 2
+        variants.insert(1, "full_respa")
+        compared = (
+            f"whole DEM steps with the Coulomb splitting, M = {split}: ours (fast mode, "
+            f"fast_coulomb_every = {split}: far-pair Coulomb impulses every {split} explicit "
+            "midpoint steps of the contacts + near-pair Coulomb) vs LAMMPS (hybrid/overlay "
+            f"granular + coul/cut over all pairs, nve/sphere) with velocity Verlet and with "
+            f"rRESPA (run_style respa 2 {split} hybrid 1 2: granular inner, coul/cut outer)"
+        )
 
     info = {
         "platform": platform.platform(),
@@ -919,6 +1157,10 @@ def main(argv: list[str] | None = None) -> int:
         f"q = {args.q}, v = {args.v}, seed = {args.seed}, repeats = {args.repeats}, "
         f"LAMMPS skin = {args.lammps_skin}, x_gamma_t = {cfg['x_gamma_t']:.4g}"
     )
+    if split > 0:
+        print(f"Coulomb splitting: ours mode {run_mode}, fast_coulomb_every = {split}, "
+              f"switch_gap = {run_params.switch_gap:g}; LAMMPS rRESPA {split} inner steps "
+              "per outer step")  # fmt: skip
 
     t_start = time.perf_counter()
     overhead = _time_call(lambda: core.forces(params, core.State.make(
@@ -933,7 +1175,7 @@ def main(argv: list[str] | None = None) -> int:
         # ours and LAMMPS alternate, one repeat each at a time, so that both see the same
         # conditions on the machine; LAMMPS runs our number of steps at our mean step
         for r in range(args.repeats):
-            runs.append(ours_once(sysd, k, params))
+            runs.append(ours_once(sysd, k, run_params, run_mode, cpu_base_steps=max(split, 1)))
             o = runs[-1]
             print(f"  ours   N = {n_total} repeat {r + 1}: {o['loop_time']:.3f} s for "
                   f"{o['steps']} steps", file=sys.stderr, flush=True)  # fmt: skip
@@ -952,10 +1194,10 @@ def main(argv: list[str] | None = None) -> int:
             for var, reps in _run_worker(python, job)["sizes"][0]["variants"].items():
                 lreps.setdefault(var, []).extend(reps)
         ours = ours_summary(sysd, runs, params, overhead)
-        rows.append(summarise(n_total, sysd, ours, {"variants": lreps}, params))
+        rows.append(summarise(n_total, sysd, ours, {"variants": lreps}, params, split))
     elapsed = time.perf_counter() - t_start
     info["load_average_end"] = _load()
-    print_tables(rows, compared)
+    print_tables(rows, compared, split)
     print(f"\nload average at the end {info['load_average_end']} on {os.cpu_count()} cpus")
     goal = [r for r in rows if "ratio_per_eval" in r]
     if goal:
@@ -972,6 +1214,17 @@ def main(argv: list[str] | None = None) -> int:
                     + (f", CPU {c:.2f} {'met' if c >= 2 else 'NOT met'}" if c is not None else "")
                 )
             print(f"  {what}: " + "; ".join(parts))  # fmt: skip
+    split_rows = [r for r in rows if "respa_ratio_per_step" in r]
+    if split_rows:
+        print(f"\nper step with the Coulomb splitting (M = {split}), LAMMPS / ours "
+              "(our 2 contact evaluations per step against LAMMPS' 1 included):")  # fmt: skip
+        for key, what in (("", "vs LAMMPS velocity Verlet"), ("respa_", "vs LAMMPS rRESPA")):
+            parts = []
+            for r in split_rows:
+                w, c = r.get(f"{key}ratio_per_step"), r.get(f"{key}cpu_ratio_per_step")
+                parts.append(f"N={r['n_total']}: wall {_fmt(w, '.2f')}"
+                             + (f", CPU {c:.2f}" if c is not None else ""))  # fmt: skip
+            print(f"  {what}: " + "; ".join(parts))
     print(f"\ntotal wall time {elapsed:.1f} s")
     if args.json:
         record = {
@@ -985,6 +1238,8 @@ def main(argv: list[str] | None = None) -> int:
                 if k not in ("json", "lammps_worker", "lammps_python")
             },  # fmt: skip
             "params": params.as_dict(),
+            "run_params": run_params.as_dict(),
+            "run_mode": run_mode,
             "lammps_config": {k: v for k, v in cfg.items() if k != "params"},
             "definitions": {
                 "pairs": "P = N (N - 1) / 2",
@@ -1001,6 +1256,8 @@ def main(argv: list[str] | None = None) -> int:
             "total_wall_time": elapsed,
             "sizes": rows,
         }
+        if split > 0:
+            record["definitions_coulomb_splitting"] = SPLIT_DEFINITIONS
         with open(args.json, "w") as fh:
             json.dump(record, fh, indent=2, default=float)
             fh.write("\n")

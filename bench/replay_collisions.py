@@ -109,8 +109,9 @@ def _override(text: str) -> tuple[str, Any]:
         raise argparse.ArgumentTypeError(f"expected FIELD=VALUE of ContactParams, got {text!r}")
     if value.lower() in ("true", "false"):
         return key, value.lower() == "true"
+    kind = type(getattr(ph.ContactParams(), key))  # int fields take integers
     try:
-        return key, float(value)
+        return key, (int if kind is int else float)(value)
     except ValueError:
         return key, value
 

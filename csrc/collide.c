@@ -302,10 +302,11 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     out->rigid_time = out->wall_dem = out->wall_rigid = 0.0;
     const int fast = s->mode == HYB_MODE_FAST;
     if (s->mode != HYB_MODE_PAPER && !fast) FAIL(HYB_ERR_INPUT, "unknown mode %d", s->mode);
+    w.split.every = fast ? p->fast_coulomb_every : 0; /* paper mode: the midpoint step */
 
     const double t_cap = p->t_cap_factor * d_init / v_init;
     double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now();
-    long steps = 0;
+    long steps = 0, trace_next = s->trace_every;
     int rigid = 0;
     hyb_fragments(&w);
     /* bodies from a previous collision ended quiescent: freeze them at once if they still are */
@@ -325,6 +326,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             int why = hyb_bodies_run(&rb, p, &ctl, &t);
             hyb_bodies_unfreeze(&w, &rb);
             hyb_bodies_free(&rb);
+            w.split.valid = 0; /* the bodies have moved */
             rigid = 0;
             out->rigid_steps += ctl.steps;
             out->rigid_time += t - t_enter;
@@ -346,8 +348,14 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (!hyb_candidates_build(&w, p, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
         /* section 5: dt = min(t_c(g_max) / n_c, dt_max), and within the sliders' stability */
         double dt = fmin(hyb_contact_time(p, g_max) / p->steps_per_contact, dt_top);
+        if (w.split.k > 0) dt = w.split.dt; /* inside a Coulomb-split outer step */
         if (dt < out->dt_min) out->dt_min = dt;
-        hyb_midpoint_step(&w, p, dt);
+        int synced = 1;
+        if (w.split.every > 0) {
+            if ((synced = hyb_split_step(&w, p, dt)) < 0)
+                FAIL(HYB_ERR_NOMEM, "out of memory (Coulomb splitting)");
+        } else
+            hyb_midpoint_step(&w, p, dt);
         hyb_candidates_finish_step(&w, p, dt);
         t += dt;
         steps++;
@@ -355,10 +363,16 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (!all_finite(w.u, 9 * (size_t)n, &bad))
             FAIL(HYB_ERR_NUMERIC, "non-finite state of particle %zu at t = %g (step %ld)",
                  bad % (size_t)n, t, steps);
-        int nf = hyb_fragments(&w);
-        if (w.fz.enabled && !hyb_frozen_update(&w, p, t)) FAIL(HYB_ERR_NOMEM, "out of memory");
         if (isnan(out->first_contact_time) && touching_between_bodies(&w))
             out->first_contact_time = t;
+        /* inside a Coulomb-split outer step the velocities lack the closing impulse: every
+         * decision below, and every trace row, looks at synchronised states only */
+        if (!synced) {
+            if (s->max_steps <= 0 || steps < s->max_steps) continue;
+            hyb_split_close(&w);
+        }
+        int nf = hyb_fragments(&w);
+        if (w.fz.enabled && !hyb_frozen_update(&w, p, t)) FAIL(HYB_ERR_NOMEM, "out of memory");
         /* section 7: t_r is the first time the fragments have separated (every pair
          * receding, and unbound unless end_rule is RECEDING) and, for a single fragment or
          * with end_rule SETTLED, all have been quiescent for temperature_window.  Contacts
@@ -378,7 +392,10 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
                 t_quiet = -1.0;
             }
         }
-        if (s->trace_every > 0 && steps % s->trace_every == 0) trace_row(&w, p, s, out, t, dt);
+        if (s->trace_every > 0 && steps >= trace_next) { /* every trace_every steps */
+            trace_row(&w, p, s, out, t, dt);
+            while (trace_next <= steps) trace_next += s->trace_every;
+        }
         /* with end_rule SETTLED the end state must itself be separated (not a flicker) */
         if (!isnan(out->recede_time) && t >= p->end_factor * out->recede_time) {
             if (p->end_rule != HYB_END_SETTLED || nf < 2) break;

@@ -71,7 +71,9 @@ static int verlet_rebuild(hyb_ws *w) {
 
 int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
     const int n = w->n;
-    const double dt_max = p->dt_max;
+    /* the horizon: one step, or one outer step of fast mode's Coulomb splitting, whose
+     * steps all take the dt chosen at its start from the pairs that may touch within it */
+    const double dt_max = p->dt_max * (w->split.every > 1 ? w->split.every : 1);
     const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
     const double *vx = w->u + 3 * n, *vy = w->u + 4 * n, *vz = w->u + 5 * n;
     /* A pair outside the Verlet list was >= 1 + skin apart at the rebuild and is now

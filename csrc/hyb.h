@@ -65,6 +65,9 @@ typedef struct {
     double freeze_gap_factor;        /* freeze again only above factor * switch_gap */
     double ode_eps_rel, ode_eps_abs; /* error control of the adaptive rigid-body integrator */
     double multipole_distance_factor;/* multipoles between rigid bodies beyond this x rho_max */
+    int fast_coulomb_every;          /* fast mode: Coulomb forces as impulses once every
+                                        this many midpoint steps of the contact forces
+                                        (integrate.c); 0: inside every step, as paper mode */
     int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
                                         freeze_distance_factor x rho_max and refreezes only
                                         beyond it (the paper's window); 0: switch gap only */
@@ -97,7 +100,9 @@ typedef struct {
     double rot_a[9], rot_b[9]; /* rotation matrices applied to the two bodies (row-major) */
     int mode;                  /* hyb_mode */
     long max_steps;            /* stop after this many steps (0: no limit); flagged as capped */
-    int trace_every;           /* record a trace row every this many steps (0: no trace) */
+    int trace_every;           /* record a trace row every this many steps (0: no trace);
+                                  with fast mode's Coulomb splitting at the first
+                                  synchronised step at or after each multiple */
     int trace_capacity;        /* rows available in trace */
     double *trace;             /* trace_capacity * HYB_TRACE_COLS doubles, or NULL */
     double *trace_pos;         /* NULL, or trace_capacity * (n_a + n_b) * 3 doubles: the

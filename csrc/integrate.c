@@ -1,9 +1,11 @@
 /*
  * integrate.c -- right-hand side of the equations of motion and the explicit midpoint step
- * (physics.md section 5); energies and momenta of a state (section 5, "What the integrator
- * conserves").  All particles are equal spheres of mass 1 and moment of inertia 1/10.
+ * (physics.md section 5), fast mode's Coulomb splitting of that step; energies and momenta
+ * of a state (section 5, "What the integrator conserves").  All particles are equal spheres
+ * of mass 1 and moment of inertia 1/10.
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "internal.h"
@@ -19,7 +21,10 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     memset(F, 0, 6 * (size_t)n * sizeof(double));
     /* with rigid bodies present only soft particles interact pairwise (freeze.c) */
     const double *q = w->fz.nb > 0 ? w->fz.q_soft : w->q;
-    hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
+    if (w->split.every == 0)
+        hyb_coulomb_forces(n, x, y, z, q, F, F + n, F + 2 * n);
+    else /* fast mode's Coulomb splitting: only the near pairs here (below) */
+        hyb_split_near_forces(w, u, 1.0, F);
     /* contacts: the laws of every candidate pair, then their sums in contact order */
     const int nc = w->nc, cap = w->cap;
     const double *co; /* F_i, T_i, T_j, xi: blocks of cap doubles */
@@ -69,6 +74,89 @@ void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt) {
         for (size_t k = 0; k < ns; k++) sp[k] = sp0[k] + dt * dsp[k];
     else
         memcpy(sp, sp0, ns * sizeof(double));
+}
+
+/*
+ * Fast mode's Coulomb splitting (README "Collision modes"; beyond physics.md section 5).  The
+ * Coulomb forces between particles that are not about to touch change on the time scale of
+ * the agglomerates' motion (0.1-1 tau), the contact forces on that of their oscillations
+ * (0.04-0.08 tau).  So the far Coulomb forces are evaluated once per outer step of K = every
+ * midpoint steps, all of the same dt, and act as impulses at its two ends (Strang splitting,
+ * the r-RESPA scheme of molecular dynamics), second order like the midpoint step itself:
+ *   v += (H/2) F_far(x_0);  K midpoint steps of contacts + F_near;  v += (H/2) F_far(x_K),
+ * H = K dt.  The near pairs are those of the Verlet list at the outer step's start (closer
+ * than 1 + skin = 1.2 d at its last rebuild, contacts.c): the Coulomb attraction that a
+ * touching pair's contact force balances, and the strong, fast-changing forces between
+ * particles about to touch, stay inside the midpoint steps; impulses of those would ring the
+ * stiff contact modes.  F_far = all pairs - near pairs, so that one all-pairs sum per outer
+ * step serves its closing kick and the next opening one.
+ * Pairwise central impulses at fixed positions conserve linear and angular momentum exactly.
+ * Fast mode has no rigid bodies inside the resolved phase, so every particle is soft here.
+ */
+void hyb_split_near_forces(const hyb_ws *w, const double *u, double sign, double *F) {
+    const int n = w->n;
+    for (int c = 0; c < w->split.nn; c++) {
+        int i = w->split.ni[c], j = w->split.nj[c];
+        double r[3] = {u[i] - u[j], u[n + i] - u[n + j], u[2 * n + i] - u[2 * n + j]};
+        double ir = 1.0 / v3_norm(r);
+        double s = sign * w->q[i] * w->q[j] * ir * ir * ir;
+        for (int a = 0; a < 3; a++) {
+            F[a * n + i] += s * r[a];
+            F[a * n + j] -= s * r[a];
+        }
+    }
+}
+
+/* v += h F_far(x) = h (F_all(x) - F_near(x)) with F_all(x) in fc (valid) */
+static void split_kick(hyb_ws *w, double h) {
+    const size_t n3 = 3 * (size_t)w->n;
+    double *v = w->u + n3, *fk = w->split.fk;
+    memcpy(fk, w->split.fc, n3 * sizeof(double));
+    hyb_split_near_forces(w, w->u, -1.0, fk);
+    for (size_t k = 0; k < n3; k++) v[k] += h * fk[k];
+}
+
+static void split_all_pairs(hyb_ws *w) {
+    const int n = w->n;
+    double *fc = w->split.fc;
+    memset(fc, 0, 3 * (size_t)n * sizeof(double));
+    hyb_coulomb_forces(n, w->u, w->u + n, w->u + 2 * n, w->q, fc, fc + n, fc + 2 * n);
+    w->split.valid = 1;
+}
+
+int hyb_split_step(hyb_ws *w, const hyb_params *p, double dt) {
+    /* dt is split.dt after the first step (collide.c) */
+    if (w->split.k == 0) { /* open: the near pairs are the Verlet list's */
+        if (!w->split.valid) split_all_pairs(w);
+        const int nv = w->nv > 0 ? w->nv : 0;
+        if (nv > w->split.cap) {
+            int cap = 2 * nv;
+            int *a = realloc(w->split.ni, (size_t)cap * sizeof(int));
+            if (!a) return -1;
+            w->split.ni = a;
+            int *b = realloc(w->split.nj, (size_t)cap * sizeof(int));
+            if (!b) return -1;
+            w->split.nj = b;
+            w->split.cap = cap;
+        }
+        w->split.nn = nv;
+        memcpy(w->split.ni, w->vi, (size_t)nv * sizeof(int));
+        memcpy(w->split.nj, w->vj, (size_t)nv * sizeof(int));
+        w->split.dt = dt;
+        split_kick(w, 0.5 * w->split.every * dt);
+    }
+    hyb_midpoint_step(w, p, dt);
+    w->split.valid = 0;
+    if (++w->split.k < w->split.every) return 0;
+    hyb_split_close(w);
+    return 1;
+}
+
+void hyb_split_close(hyb_ws *w) {
+    if (w->split.k == 0) return;
+    split_all_pairs(w);
+    split_kick(w, 0.5 * w->split.k * w->split.dt);
+    w->split.k = 0;
 }
 
 void hyb_ws_energies(const hyb_ws *w, const hyb_params *p, double e[HYB_N_ENERGY]) {

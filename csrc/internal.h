@@ -65,6 +65,16 @@ typedef struct {
     int *members, *fstart; /* scratch: particles grouped by fragment, group starts */
     double max_overlap;
     hyb_frozen fz;
+    /* fast mode's Coulomb splitting (integrate.c): while every > 0, hyb_eval leaves the
+     * Coulomb forces out and hyb_split_step applies them as impulses */
+    struct {
+        int every, k;      /* midpoint steps per outer step; steps taken in this one */
+        int valid;         /* fc holds the forces of the current positions */
+        double dt;         /* the step of every midpoint step of this outer step [tau] */
+        double *fc, *fk;   /* all-pairs Coulomb forces; scratch (3 blocks of n doubles) */
+        int nn, cap;       /* near pairs: the Verlet list at the outer step's start, */
+        int *ni, *nj;      /* whose Coulomb forces stay in the midpoint steps */
+    } split;
 } hyb_ws;
 
 /* contact.c: the contact laws of all candidate pairs at once (sections 2-3), vectorised
@@ -99,6 +109,12 @@ void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt);
 void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp, double *du,
               double *dsp);
 void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt);
+/* fast mode: one midpoint step of the contact forces inside a Coulomb-split outer step;
+ * returns 1 when the outer step is complete and the state synchronised, 0 when not, -1 when
+ * out of memory */
+int hyb_split_step(hyb_ws *w, const hyb_params *p, double dt);
+void hyb_split_close(hyb_ws *w); /* complete the outer step now (no-op when synchronised) */
+void hyb_split_near_forces(const hyb_ws *w, const double *u, double sign, double *F);
 void hyb_ws_energies(const hyb_ws *w, const hyb_params *p, double e[HYB_N_ENERGY]);
 void hyb_ws_momenta(const hyb_ws *w, double P[3], double L[3]);
 

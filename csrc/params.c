@@ -41,6 +41,7 @@ void hyb_params_default(hyb_params *p) {
     p->ode_eps_abs = 1e-12;
     p->multipole_distance_factor = 3.0; /* section 4: exact sum inside 3 rho_max */
     p->fast_paper_thaw = 1;        /* soft where the paper is: the validated window */
+    p->fast_coulomb_every = 0;     /* fast mode: Coulomb inside the midpoint step */
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;
@@ -104,6 +105,7 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
     CHECK(p->freezing == 0 || p->freezing == 1, "freezing", p->freezing);
     CHECK(p->fast_paper_thaw == 0 || p->fast_paper_thaw == 1, "fast_paper_thaw",
           p->fast_paper_thaw);
+    CHECK(p->fast_coulomb_every >= 0, "fast_coulomb_every", p->fast_coulomb_every);
     CHECK(p->dt_normal_speed == 0 || p->dt_normal_speed == 1, "dt_normal_speed",
           p->dt_normal_speed);
     CHECK(isfinite(p->freeze_distance_factor) && p->freeze_distance_factor >= 1,

@@ -96,7 +96,7 @@ def params_struct(params: ContactParams, mode: str = "paper") -> Any:
             continue  # folded into dt_max by resolved()
         elif name == "steps_per_contact":
             p.steps_per_contact = float(value)
-        elif isinstance(value, bool) or name == "min_freeze_size":
+        elif isinstance(value, bool) or name in ("min_freeze_size", "fast_coulomb_every"):
             setattr(p, name, int(value))
         else:
             setattr(p, name, float(value))

@@ -39,6 +39,8 @@ _LOWER = {
     "freeze_distance_factor": 1.0,
     "min_freeze_size": 1,
 }
+#: fields that must be integers
+_INTEGER = frozenset({"min_freeze_size", "fast_coulomb_every"})
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,11 @@ class ContactParams:
         (1.7e-3 tau with Table 1, which caps the default 2).  Every contact oscillation of
         Table 1 (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts
         keep their n_c steps per contact time (README "Collision modes").
+    fast_coulomb_every : fast mode: the Coulomb forces are evaluated once every
+        fast_coulomb_every DEM steps and act as impulses at the ends of those steps, whose
+        midpoint steps integrate the contact forces alone (Strang splitting, r-RESPA; second
+        order like the midpoint step).  0: inside every midpoint step, as in paper mode
+        (physics.md section 5).  Paper mode always uses 0 (README "Collision modes").
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the
@@ -119,6 +126,7 @@ class ContactParams:
     torsion_length: float = 1.0
     dt_max: float = 1e-3
     fast_dt_factor: float = 2.0
+    fast_coulomb_every: int = 2
     steps_per_contact: float = 50.0
     dt_normal_speed: bool | None = None
     contact_time_coeff: float = 0.0179
@@ -154,8 +162,8 @@ class ContactParams:
                 if not isinstance(value, bool) and not (value is None and f.type != "bool"):
                     raise ValueError(f"ContactParams.{f.name} must be a bool, got {value!r}")
                 continue
-            if f.name == "min_freeze_size" and not isinstance(value, int):
-                raise ValueError(f"ContactParams.min_freeze_size must be an integer, got {value!r}")
+            if f.name in _INTEGER and (isinstance(value, bool) or not isinstance(value, int)):
+                raise ValueError(f"ContactParams.{f.name} must be an integer, got {value!r}")
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"ContactParams.{f.name} must be a number, got {value!r}")
             if not math.isfinite(value):
@@ -173,7 +181,8 @@ class ContactParams:
     def resolved(self, mode: str) -> ContactParams:
         """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
-        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1).
+        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1); in paper
+        mode ``fast_coulomb_every`` becomes 0.
 
         Raises
         ------
@@ -186,6 +195,8 @@ class ContactParams:
             out = replace(out, dt_normal_speed=mode == "fast")
         if mode == "fast" and self.fast_dt_factor != 1.0:
             out = replace(out, dt_max=self.fast_dt_factor * self.dt_max, fast_dt_factor=1.0)
+        if mode == "paper":
+            out = replace(out, fast_coulomb_every=0)
         return out
 
     def as_dict(self) -> dict[str, float | bool | str | None]:

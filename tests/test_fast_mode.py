@@ -93,7 +93,9 @@ def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
     largest step fast_dt_factor x dt_max) spinning pairs take larger steps, so the midpoint
     method's O(dt^2) angular momentum error is larger (up to a few 1e-6 relative for these
     dimers); it must still fall with the step, by more than 4x for 4x smaller steps (16x
-    for a second-order error; fast_dt_factor 1, so that dt_max is the largest step)."""
+    for a second-order error; fast_dt_factor 1, so that dt_max is the largest step).  The
+    Coulomb forces inside every step (fast_coulomb_every 0), so that only the step rule is
+    tested; the splitting has its own bounds (test_coulomb_split.py)."""
 
     def error(seed: int, params: ph.ContactParams) -> float:
         res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
@@ -104,8 +106,9 @@ def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
         return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
 
     for seed in (4, 5, 6):
-        assert error(seed, ph.ContactParams()) < 1e-5
-        err = [error(seed, ph.ContactParams(dt_max=dt_max, fast_dt_factor=1.0))
+        assert error(seed, ph.ContactParams(fast_coulomb_every=0)) < 1e-5
+        err = [error(seed, ph.ContactParams(dt_max=dt_max, fast_dt_factor=1.0,
+                                            fast_coulomb_every=0))
                for dt_max in (1e-3, 2.5e-4)]  # fmt: skip
         assert err[0] < 1e-5 and err[1] < err[0] / 4, (seed, err)
 

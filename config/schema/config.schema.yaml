@@ -175,6 +175,8 @@ properties:
                    description: "Largest DEM step [tau]."}
           fast_dt_factor: {type: number, minimum: 1, default: 2.0,
                            description: "Fast mode - largest DEM step fast_dt_factor x dt_max [1]; paper mode always dt_max."}
+          fast_coulomb_every: {type: integer, minimum: 0, default: 2,
+                               description: "Fast mode - Coulomb forces evaluated once every this many DEM steps and applied as impulses at their ends (Strang splitting) [steps]; 0 - inside every midpoint step; paper mode always 0."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
                               description: "n_c, steps per contact time [1]."}
           dt_normal_speed: {type: [boolean, "null"], default: null,
