@@ -67,14 +67,15 @@ the machine could be faster.
 Coulomb splitting (``--coulomb-every M``, M > 0; default 0 = everything above, unchanged):
 
 - ours: fast mode (``mode="fast"``) with ``ContactParams(fast_coulomb_every=M,
-  switch_gap=1e3)``: the Coulomb forces of the non-near pairs (all but the contact candidates)
-  are summed once every M midpoint steps and applied as impulses at the ends of those M steps
-  (Strang splitting, impulse r-RESPA); the contact forces and the Coulomb forces of the near
-  pairs are in every midpoint step.  The switch gap, far larger than the initial gap, keeps
-  the whole run in the resolved DEM (no rigid-body phase); the run is checked to have had no
-  rigid steps and exactly the requested number of resolved steps.  Fast mode also takes its
-  own largest step (``fast_dt_factor``) and step rule; LAMMPS again gets our mean step.  The
-  CPU time of our loop is that of the K-step call less a call of one Coulomb period (M steps).
+  switch_gap=1e3)``: the Coulomb forces of the far pairs (all but the near pairs of the Verlet
+  list, closer than 1.2 d at its last rebuild) are summed once every M midpoint steps and
+  applied as impulses at the ends of those M steps (Strang splitting, impulse r-RESPA); the
+  contact forces and the Coulomb forces of the near pairs are in every midpoint step.  The
+  switch gap, far larger than the initial gap, keeps the whole run in the resolved DEM (no
+  rigid-body phase); the run is checked to have had no rigid steps and exactly the requested
+  number of resolved steps.  Fast mode also takes its own largest step (``fast_dt_factor``)
+  and step rule; LAMMPS again gets our mean step.  The CPU time of our loop is that of the
+  K-step call less a call of one Coulomb period (M steps).
 - LAMMPS: the "full" run above (velocity Verlet, all forces every step) and "full_respa", the
   same input with ``run_style respa 2 M hybrid 1 2``: granular (sub-style 1) on the inner
   level, coul/cut (sub-style 2) on the outer level, M inner steps per outer step; the outer
@@ -85,8 +86,8 @@ Coulomb splitting (``--coulomb-every M``, M > 0; default 0 = everything above, u
   (Coulomb) forces at the ends of M inner velocity-Verlet steps of the inner-level (contact)
   forces, so both do one O(N^2) Coulomb sum per M steps.  What remains different: our inner
   step is the explicit midpoint step with two contact evaluations, LAMMPS' is velocity Verlet
-  with one; the Coulomb forces of our near pairs (the contact candidates) are on the inner
-  level, LAMMPS puts all Coulomb on the outer level.
+  with one; the Coulomb forces of our near pairs (the Verlet list, a few per particle) are on
+  the inner level, LAMMPS puts all Coulomb on the outer level.
 - reported: per step only.  A "force evaluation" is no longer one thing (per step: ours 2
   contact evaluations + 1/M Coulomb sums; LAMMPS Verlet 1 + 1; LAMMPS rRESPA 1 + 1/M), so no
   per-evaluation ratio is formed: the ratios are LAMMPS' time per (inner) step / ours, against

@@ -363,16 +363,18 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (!all_finite(w.u, 9 * (size_t)n, &bad))
             FAIL(HYB_ERR_NUMERIC, "non-finite state of particle %zu at t = %g (step %ld)",
                  bad % (size_t)n, t, steps);
-        if (isnan(out->first_contact_time) && touching_between_bodies(&w))
-            out->first_contact_time = t;
         /* inside a Coulomb-split outer step the velocities lack the closing impulse: every
          * decision below, and every trace row, looks at synchronised states only */
-        if (!synced) {
-            if (s->max_steps <= 0 || steps < s->max_steps) continue;
-            hyb_split_close(&w);
+        if (!synced && (s->max_steps <= 0 || steps < s->max_steps)) {
+            if (isnan(out->first_contact_time) && touching_between_bodies(&w))
+                out->first_contact_time = t; /* positions only */
+            continue;
         }
+        hyb_split_close(&w); /* no-op when synchronised */
         int nf = hyb_fragments(&w);
         if (w.fz.enabled && !hyb_frozen_update(&w, p, t)) FAIL(HYB_ERR_NOMEM, "out of memory");
+        if (isnan(out->first_contact_time) && touching_between_bodies(&w))
+            out->first_contact_time = t;
         /* section 7: t_r is the first time the fragments have separated (every pair
          * receding, and unbound unless end_rule is RECEDING) and, for a single fragment or
          * with end_rule SETTLED, all have been quiescent for temperature_window.  Contacts

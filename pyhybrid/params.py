@@ -61,11 +61,14 @@ class ContactParams:
         (1.7e-3 tau with Table 1, which caps the default 2).  Every contact oscillation of
         Table 1 (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts
         keep their n_c steps per contact time (README "Collision modes").
-    fast_coulomb_every : fast mode: the Coulomb forces are evaluated once every
-        fast_coulomb_every DEM steps and act as impulses at the ends of those steps, whose
-        midpoint steps integrate the contact forces alone (Strang splitting, r-RESPA; second
-        order like the midpoint step).  0: inside every midpoint step, as in paper mode
-        (physics.md section 5).  Paper mode always uses 0 (README "Collision modes").
+    fast_coulomb_every : fast mode: the Coulomb forces between particles that are not near
+        each other (near: in the Verlet list, closer than 1.2 d at its last rebuild) are
+        summed once every fast_coulomb_every DEM steps and act as impulses at the ends of
+        those steps; the midpoint steps in between integrate the contact forces and the
+        near pairs' Coulomb forces (Strang splitting, impulse r-RESPA: second order, the
+        impulses conserve linear and angular momentum exactly).  0: every force inside every
+        midpoint step, as in paper mode (physics.md section 5), which always uses 0.
+        Default 2 (README "Collision modes").
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the

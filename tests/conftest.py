@@ -57,3 +57,14 @@ def asymptote(r: np.ndarray, u: np.ndarray, k: float, outgoing: bool) -> np.ndar
     side = np.sqrt(1 - 1 / e**2) * np.cross(h, A) / (np.linalg.norm(h) * np.linalg.norm(A))
     lead = A / (np.linalg.norm(A) * e)
     return lead + side if outgoing else -lead + side
+
+
+def dimer_angmom_error(seed: int, params: ph.ContactParams) -> float:
+    """Relative angular momentum error of a fast-mode dimer-dimer collision at v = 1.111
+    (linear momentum checked to round-off on the way; physics.md section 5)."""
+    res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
+                     mode="fast", params=params)  # fmt: skip
+    s = res.stats
+    assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
+    L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
+    return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import dimer_angmom_error
 
 import pyhybrid as ph
 from pyhybrid.aggregation import ballistic_agglomerate
@@ -55,15 +56,6 @@ def test_free_fall_is_second_order_in_energy_and_times_the_contact() -> None:
     assert free.t.iloc[0] == 0.0 and np.diff(free.t).max() == pytest.approx(K * 1e-3)
 
 
-def _angmom(seed: int, params: ph.ContactParams) -> float:
-    res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
-                     mode="fast", params=params)  # fmt: skip
-    s = res.stats
-    assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
-    L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
-    return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
-
-
 @pytest.mark.parametrize("seed", (4, 5, 6))
 def test_split_collisions_keep_momentum_and_converge_in_angular_momentum(seed: int) -> None:
     """The impulses conserve linear and angular momentum exactly, but they perturb the
@@ -71,8 +63,9 @@ def test_split_collisions_keep_momentum_and_converge_in_angular_momentum(seed: i
     their bounce (seed 5) the error grows 10x faster than without the splitting, and ends
     at 1.5e-5 against 3.4e-6 (seeds 4 and 6: 4e-6 and 2e-6, against 6e-7 and 1e-6; the same
     for K = 1, 2 and 4).  It is still second order: > 4x smaller for 4x smaller steps."""
-    assert _angmom(seed, ph.ContactParams(fast_coulomb_every=K)) < 3e-5
-    err = [_angmom(seed, ph.ContactParams(dt_max=dt, fast_dt_factor=1.0, fast_coulomb_every=K))
+    assert dimer_angmom_error(seed, ph.ContactParams(fast_coulomb_every=K)) < 3e-5
+    err = [dimer_angmom_error(seed, ph.ContactParams(dt_max=dt, fast_dt_factor=1.0,
+                                                     fast_coulomb_every=K))
            for dt in (1e-3, 2.5e-4)]  # fmt: skip
     assert err[0] < 1e-5 and err[1] < err[0] / 4, err
 

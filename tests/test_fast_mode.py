@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import asymptote
+from conftest import asymptote, dimer_angmom_error
 
 import pyhybrid as ph
 
@@ -97,17 +97,9 @@ def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
     Coulomb forces inside every step (fast_coulomb_every 0), so that only the step rule is
     tested; the splitting has its own bounds (test_coulomb_split.py)."""
 
-    def error(seed: int, params: ph.ContactParams) -> float:
-        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
-                         mode="fast", params=params)  # fmt: skip
-        s = res.stats
-        assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
-        L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
-        return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))
-
     for seed in (4, 5, 6):
-        assert error(seed, ph.ContactParams(fast_coulomb_every=0)) < 1e-5
-        err = [error(seed, ph.ContactParams(dt_max=dt_max, fast_dt_factor=1.0,
+        assert dimer_angmom_error(seed, ph.ContactParams(fast_coulomb_every=0)) < 1e-5
+        err = [dimer_angmom_error(seed, ph.ContactParams(dt_max=dt_max, fast_dt_factor=1.0,
                                             fast_coulomb_every=0))
                for dt_max in (1e-3, 2.5e-4)]  # fmt: skip
         assert err[0] < 1e-5 and err[1] < err[0] / 4, (seed, err)
