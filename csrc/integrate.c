@@ -86,10 +86,10 @@ void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt) {
  *   v += (H/2) F_far(x_0);  K midpoint steps of contacts + F_near;  v += (H/2) F_far(x_K),
  * H = K dt.  The near pairs are those of the Verlet list at the outer step's start (closer
  * than 1 + skin = 1.2 d at its last rebuild, contacts.c): the Coulomb attraction that a
- * touching pair's contact force balances, and the strong, fast-changing forces between
- * particles about to touch, stay inside the midpoint steps; impulses of those would ring the
- * stiff contact modes.  F_far = all pairs - near pairs, so that one all-pairs sum per outer
- * step serves its closing kick and the next opening one.
+ * touching pair's contact force balances, and the strongest, fastest-changing Coulomb forces
+ * (pairs about to touch), stay inside the midpoint steps with the contacts.  F_far = all
+ * pairs - near pairs, so that one all-pairs sum per outer step serves its closing kick and
+ * the next opening one.
  * Pairwise central impulses at fixed positions conserve linear and angular momentum exactly.
  * Fast mode has no rigid bodies inside the resolved phase, so every particle is soft here.
  */
