@@ -1164,9 +1164,11 @@ def main(argv: list[str] | None = None) -> int:
               "per outer step")  # fmt: skip
 
     t_start = time.perf_counter()
-    overhead = _time_call(lambda: core.forces(params, core.State.make(
-        np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]), np.zeros((2, 3)), np.zeros((2, 3)),
-        np.array([1.0, -1.0]))))  # fmt: skip
+    # the call overhead: the same call on two monomers, the state built outside the timing
+    # (as for the states it is subtracted from)
+    two = core.State.make(np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]), np.zeros((2, 3)),
+                          np.zeros((2, 3)), np.array([1.0, -1.0]))  # fmt: skip
+    overhead = _time_call(lambda: core.forces(params, two))
     rows = []
     for n_total in sorted(set(args.sizes)):
         sysd = build_system(n_total, args, params)
