@@ -152,3 +152,30 @@ def test_compare_ensembles_reference_must_differ_from_the_variants(tmp_path: Pat
         assert exc.value.code == 2
     finally:
         sys.argv = argv
+
+
+def test_compare_lammps_splitting_inputs_without_lammps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """--coulomb-every M: step counts are multiples of M, and the LAMMPS input of the rRESPA
+    run puts granular on the inner and coul/cut on the outer level with an outer step of
+    M x dt and K / M steps (no LAMMPS needed for the input itself)."""
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # the script sets it; restored afterwards
+    cl = runpy.run_path(str(BENCH / "compare_lammps.py"))
+    args = cl["parse_args"](["--sizes", "50", "--coulomb-every", "3"])
+    assert cl["step_count"](50, args) % 3 == 0 and cl["step_count"](2000, args) % 3 == 0
+    with pytest.raises(SystemExit):
+        cl["parse_args"](["--coulomb-every", "2", "--steps", "101"])
+    with pytest.raises(SystemExit):
+        cl["parse_args"](["--coulomb-every", "-1"])
+    sysd = {"pos": np.zeros((4, 3)), "dt": 5e-4, "steps": 900}
+    p = {k: 1.0 for k in "k_n gamma_n k_t mu_t k_r gamma_r mu_r k_s gamma_s mu_s".split()}
+    cfg = {"params": {**p, "torsion_length": 1.0}, "x_gamma_t": 1.0, "skin": 0.3,
+           "respa_inner_steps": 3}  # fmt: skip
+    cmds = cl["lammps_input"]("full_respa", sysd, cfg, "system.data", 100.0)
+    assert "run_style respa 2 3 hybrid 1 2" in cmds and "fix integrate all nve/sphere" in cmds
+    assert f"timestep {3 * 5e-4!r}" in cmds and "thermo 300" in cmds
+    assert not any(
+        c.startswith("run_style")
+        for c in cl["lammps_input"]("full", sysd, cfg, "system.data", 100.0)
+    )
+    with pytest.raises(ValueError, match="multiple"):
+        cl["lammps_input"]("full_respa", {**sysd, "steps": 901}, cfg, "system.data", 100.0)
