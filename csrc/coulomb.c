@@ -14,17 +14,6 @@
  * forces while the lane loop vectorises. */
 #define HYB_LANES 8
 
-/* Force on a charge at (xi, yi, zi) from q_j at (xj, yj, zj), times qi: one pair of the loop. */
-static inline void pair_force(double xi, double yi, double zi, double qi, double xj, double yj,
-                              double zj, double qj, double *sx, double *sy, double *sz) {
-    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
-    double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz);
-    double s = qi * qj * ir * ir * ir;
-    *sx = s * dx;
-    *sy = s * dy;
-    *sz = s * dz;
-}
-
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict y,
                         const double *restrict z, const double *restrict q,
@@ -42,7 +31,7 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
 #pragma omp simd
             for (int l = 0; l < HYB_LANES; l++) {
                 double sx, sy, sz;
-                pair_force(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
+                hyb_coulomb_pair(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
                 ax[l] += sx;
                 ay[l] += sy;
                 az[l] += sz;
@@ -53,7 +42,7 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
         }
         for (int l = 0; j < n; j++, l++) { /* the remainder, lane by lane */
             double sx, sy, sz;
-            pair_force(xi, yi, zi, qi, x[j], y[j], z[j], q[j], &sx, &sy, &sz);
+            hyb_coulomb_pair(xi, yi, zi, qi, x[j], y[j], z[j], q[j], &sx, &sy, &sz);
             ax[l] += sx;
             ay[l] += sy;
             az[l] += sz;

@@ -97,12 +97,12 @@ void hyb_split_near_forces(const hyb_ws *w, const double *u, double sign, double
     const int n = w->n;
     for (int c = 0; c < w->split.nn; c++) {
         int i = w->split.ni[c], j = w->split.nj[c];
-        double r[3] = {u[i] - u[j], u[n + i] - u[n + j], u[2 * n + i] - u[2 * n + j]};
-        double ir = 1.0 / v3_norm(r);
-        double s = sign * w->q[i] * w->q[j] * ir * ir * ir;
+        double f[3];
+        hyb_coulomb_pair(u[i], u[n + i], u[2 * n + i], w->q[i], u[j], u[n + j], u[2 * n + j],
+                         w->q[j], f, f + 1, f + 2);
         for (int a = 0; a < 3; a++) {
-            F[a * n + i] += s * r[a];
-            F[a * n + j] -= s * r[a];
+            F[a * n + i] += sign * f[a];
+            F[a * n + j] -= sign * f[a];
         }
     }
 }

@@ -91,6 +91,20 @@ void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj
 /* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);
 
+/* Coulomb force on a charge qi at (xi, yi, zi) from qj at (xj, yj, zj) (section 0: q_i q_j
+ * r_ij / |r_ij|^3): one pair of the all-pairs loop (coulomb.c) and of the near pairs of fast
+ * mode's splitting (integrate.c). */
+static inline void hyb_coulomb_pair(double xi, double yi, double zi, double qi, double xj,
+                                    double yj, double zj, double qj, double *sx, double *sy,
+                                    double *sz) {
+    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
+    double ir = 1.0 / __builtin_sqrt(dx * dx + dy * dy + dz * dz);
+    double s = qi * qj * ir * ir * ir;
+    *sx = s * dx;
+    *sy = s * dy;
+    *sz = s * dz;
+}
+
 /* coulomb.c (section 4, first bullet) */
 void hyb_coulomb_forces(int n, const double *x, const double *y, const double *z,
                         const double *q, double *fx, double *fy, double *fz);
