@@ -56,22 +56,27 @@ import pyhybrid as ph
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_split2`` is fast mode with its defaults (the KMC default: switch gap, normal-speed
-#: step rule, fast_dt_factor 2, Coulomb impulses every 2 steps), ``fast_dt2`` the default
-#: before it (Coulomb inside every step), ``fast_gap_normal_dt`` the one before that (largest
-#: step dt_max), ``fast`` the fast mode soft within the paper's freezing window with the
-#: paper's step rule (the first default).
+#: ``fast_split4_nc25`` is fast mode with its defaults (the KMC default: switch gap,
+#: normal-speed step rule, both step bounds x fast_dt_factor 2, Coulomb impulses every 4
+#: steps); ``fast_split2`` the default before it (every 2 steps, impacts at n_c = 50:
+#: steps_per_contact 100 / fast_dt_factor 2), ``fast_dt2`` the one before that (Coulomb
+#: inside every step), ``fast_gap_normal_dt`` the one before that (largest step dt_max),
+#: ``fast`` the fast mode soft within the paper's freezing window with the paper's step
+#: rule (the first default).
 _DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0}
+_NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
+         "steps_per_contact": 100.0}  # fmt: skip
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
     "fast_normal_dt": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": True, **_DT1}),
     "fast_gap": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": False, **_DT1}),
     "fast_gap_normal_dt": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True, **_DT1}),
-    "fast_dt2": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                          "fast_dt_factor": 2.0, "fast_coulomb_every": 0}),  # fmt: skip
-    "fast_split2": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                             "fast_dt_factor": 2.0, "fast_coulomb_every": 2}),  # fmt: skip
+    "fast_dt2": ("fast", {**_NC50, "fast_coulomb_every": 0}),
+    "fast_split2": ("fast", {**_NC50, "fast_coulomb_every": 2}),
+    "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
+    "fast_split4_nc25": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
+                                  "fast_dt_factor": 2.0, "fast_coulomb_every": 4}),  # fmt: skip
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

@@ -51,20 +51,21 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
     p = ph.ContactParams()
+    paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0}  # the paper's midpoint step
     modes = {
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
         # fast mode, soft where paper mode is (within the freezing distance)
         "fast": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=False,
-                                          fast_dt_factor=1.0)),  # fmt: skip
+                                          **paper_step)),  # fmt: skip
         "fast_normal_dt": ("fast", ph.ContactParams(fast_paper_thaw=True, dt_normal_speed=True,
-                                                    fast_dt_factor=1.0)),  # fmt: skip
+                                                    **paper_step)),  # fmt: skip
         # fast mode soft only inside the switch gap
         "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=False,
-                                              fast_dt_factor=1.0)),  # fmt: skip
-        "fast_gap_normal_dt": ("fast", ph.ContactParams(fast_dt_factor=1.0)),
-        # the KMC default (ContactParams() in fast mode: largest step 2 x dt_max)
-        "fast_dt2": ("fast", p),
+                                              **paper_step)),  # fmt: skip
+        "fast_gap_normal_dt": ("fast", ph.ContactParams(**paper_step)),
+        # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting)
+        "fast_default": ("fast", p),
     }
 
     def progress(k: int) -> None:

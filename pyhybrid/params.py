@@ -56,11 +56,13 @@ class ContactParams:
     rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
-    fast_dt_factor : fast mode: the largest DEM step (section 5) is fast_dt_factor * dt_max
-        (>= 1; paper mode always uses dt_max), within the sliders' stability bound
-        (1.7e-3 tau with Table 1, which caps the default 2).  Every contact oscillation of
-        Table 1 (periods 0.041-0.083 tau) still gets at least 24 steps per period; impacts
-        keep their n_c steps per contact time (README "Collision modes").
+    fast_dt_factor : fast mode: both bounds of the step rule (section 5) are multiplied by
+        it, dt = min(t_c(g_max) / (n_c / fast_dt_factor), fast_dt_factor * dt_max), within
+        the sliders' stability bound (1.7e-3 tau with Table 1, which caps the default 2
+        times dt_max).  >= 1; paper mode always uses n_c and dt_max.  With the default 2
+        every contact oscillation of Table 1 (periods 0.041-0.083 tau) still gets at least
+        24 steps per period and every impact 25 steps per contact time (README "Collision
+        modes").
     fast_coulomb_every : fast mode: the Coulomb forces between particles that are not near
         each other (near: in the Verlet list, closer than 1.2 d at its last rebuild) are
         summed once every fast_coulomb_every DEM steps and act as impulses at the ends of
@@ -68,7 +70,7 @@ class ContactParams:
         near pairs' Coulomb forces (Strang splitting, impulse r-RESPA: second order, the
         impulses conserve linear and angular momentum exactly).  0: every force inside every
         midpoint step, as in paper mode (physics.md section 5), which always uses 0.
-        Default 2 (README "Collision modes").
+        Default 4 (README "Collision modes").
     steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the
@@ -129,7 +131,7 @@ class ContactParams:
     torsion_length: float = 1.0
     dt_max: float = 1e-3
     fast_dt_factor: float = 2.0
-    fast_coulomb_every: int = 2
+    fast_coulomb_every: int = 4
     steps_per_contact: float = 50.0
     dt_normal_speed: bool | None = None
     contact_time_coeff: float = 0.0179
@@ -176,6 +178,11 @@ class ContactParams:
             low = _LOWER.get(f.name)
             if low is not None and value < low:
                 raise ValueError(f"ContactParams.{f.name} must be >= {low}, got {value!r}")
+        if self.steps_per_contact < self.fast_dt_factor:
+            raise ValueError(
+                f"ContactParams.steps_per_contact / fast_dt_factor (fast mode's n_c) must be "
+                f">= 1, got {self.steps_per_contact} / {self.fast_dt_factor}"
+            )
         if self.max_initial_overlap >= 0.5:
             raise ValueError(
                 f"ContactParams.max_initial_overlap must be < 0.5, got {self.max_initial_overlap}"
@@ -184,7 +191,8 @@ class ContactParams:
     def resolved(self, mode: str) -> ContactParams:
         """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
-        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` (and the factor 1); in paper
+        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` and ``steps_per_contact``
+        becomes ``steps_per_contact / fast_dt_factor`` (and the factor 1); in paper
         mode ``fast_coulomb_every`` becomes 0.
 
         Raises
@@ -197,7 +205,9 @@ class ContactParams:
         if self.dt_normal_speed is None:
             out = replace(out, dt_normal_speed=mode == "fast")
         if mode == "fast" and self.fast_dt_factor != 1.0:
-            out = replace(out, dt_max=self.fast_dt_factor * self.dt_max, fast_dt_factor=1.0)
+            out = replace(out, dt_max=self.fast_dt_factor * self.dt_max,
+                          steps_per_contact=self.steps_per_contact / self.fast_dt_factor,
+                          fast_dt_factor=1.0)  # fmt: skip
         if mode == "paper":
             out = replace(out, fast_coulomb_every=0)
         return out

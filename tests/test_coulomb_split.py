@@ -61,7 +61,7 @@ def test_split_collisions_keep_momentum_and_converge_in_angular_momentum(seed: i
     """The impulses conserve linear and angular momentum exactly, but they perturb the
     contacts' midpoint steps: while the two spinning dimers pass within a gap of 0.7 d after
     their bounce (seed 5) the error grows 10x faster than without the splitting, and ends
-    at 1.5e-5 against 3.4e-6 (seeds 4 and 6: 4e-6 and 2e-6, against 6e-7 and 1e-6; the same
+    at 1.6e-5 against 3.4e-6 (seeds 4 and 6: 4e-6 each, against 6e-7 and 1e-6; the same
     for K = 1, 2 and 4).  It is still second order: > 4x smaller for 4x smaller steps."""
     assert dimer_angmom_error(seed, ph.ContactParams(fast_coulomb_every=K)) < 3e-5
     err = [dimer_angmom_error(seed, ph.ContactParams(dt_max=dt, fast_dt_factor=1.0,

@@ -77,11 +77,14 @@ def test_multipoles_beyond_three_extents_perturb_grazing_dimer_collisions() -> N
 
 
 def test_fast_mode_conserves_linear_momentum_and_angular_momentum() -> None:
-    """With the paper's step rule (dt limited by |v_ij|, which includes rotation)."""
+    """With the paper's step rule (dt limited by |v_ij|, which includes rotation; n_c and
+    dt_max: fast_dt_factor 1).  Fast mode's default rule, twice the step, has its own
+    bounds (test_fast_mode_default_step_rule_converges_in_angular_momentum and
+    test_coulomb_split.py)."""
     rng = np.random.default_rng(4)
     for _ in range(4):
         res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=rng, mode="fast",
-                         params=ph.ContactParams(dt_normal_speed=False))  # fmt: skip
+                         params=ph.ContactParams(dt_normal_speed=False, fast_dt_factor=1.0))  # fmt: skip
         s = res.stats
         assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
         L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]

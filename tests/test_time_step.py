@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import NEAR, head_on, pade_restitution
+from conftest import NEAR, head_on, pade_restitution, restitution
 
 import pyhybrid as ph
 
@@ -141,5 +141,29 @@ def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
     assert largest["fast", 2.0] == bound
     with pytest.raises(ValueError, match="fast_dt_factor"):
         ph.ContactParams(fast_dt_factor=0.5)
+    with pytest.raises(ValueError, match="fast mode's n_c"):
+        ph.ContactParams(steps_per_contact=1.5)  # n_c / fast_dt_factor = 0.75 < 1
     with pytest.raises(ValueError, match="mode must be"):
         p.resolved("fsat")
+
+
+@pytest.mark.parametrize("g", [0.1, 1.0, 10.0])
+def test_fast_mode_resolves_impacts_with_n_c_over_fast_dt_factor_steps(g: float) -> None:
+    """Fast mode scales both bounds of the step rule (section 5): an impact takes
+    t_c(g) / (n_c / fast_dt_factor), exactly fast_dt_factor times paper mode's step, and
+    its restitution stays within 1 % of the HKK law's Pade form (the analytic reference of
+    test_contact_laws.py; measured 0.24-0.58 % below it, 0.07-0.25 % with n_c = 50)."""
+    p = ph.ContactParams()
+    assert p.resolved("fast").steps_per_contact == p.steps_per_contact / p.fast_dt_factor
+    assert p.resolved("paper").steps_per_contact == p.steps_per_contact
+    a, b = ph.monomer(0.0), ph.monomer(0.0)
+    p = ph.ContactParams(**NEAR)
+    runs = {mode: ph.collide(a, b, g, impact_parameter=0.0, params=p, mode=mode)
+            for mode in ("paper", "fast")}  # fmt: skip
+    dt_paper, dt_fast = (runs[m].stats["dt_min"] for m in ("paper", "fast"))
+    t_c = p.contact_time_coeff * g**-p.contact_time_exponent
+    assert dt_paper == pytest.approx(min(t_c / 50, p.dt_max), rel=1e-12)
+    bound = 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)  # the sliders' bound, 1.67e-3
+    assert dt_fast == pytest.approx(min(t_c / 25, bound), rel=1e-12)
+    e = restitution(runs["fast"], g)
+    assert e == pytest.approx(pade_restitution(g), rel=0.01)

@@ -102,7 +102,7 @@ properties:
         description: >
           Mode of the collision core: `fast` (adaptive rigid-body phases while the
           agglomerates are quiescent and farther apart than the switch gap, the resolved DEM
-          elsewhere with a largest step of fast_dt_factor x dt_max; its populations cannot be told from paper mode's, see the README
+          elsewhere with fast_dt_factor times the paper's step bounds; its populations cannot be told from paper mode's, see the README
           "Population-level equivalence") or `paper` (the paper's method: resolved DEM with
           freezing).
       checkpoint_every_collisions:
@@ -174,8 +174,8 @@ properties:
           dt_max: {type: number, exclusiveMinimum: 0, default: 0.001,
                    description: "Largest DEM step [tau]."}
           fast_dt_factor: {type: number, minimum: 1, default: 2.0,
-                           description: "Fast mode - largest DEM step fast_dt_factor x dt_max [1]; paper mode always dt_max."}
-          fast_coulomb_every: {type: integer, minimum: 0, default: 2,
+                           description: "Fast mode - both bounds of the step rule times this, dt = min(t_c / (n_c / fast_dt_factor), fast_dt_factor x dt_max) [1]; paper mode always n_c and dt_max."}
+          fast_coulomb_every: {type: integer, minimum: 0, default: 4,
                                description: "Fast mode - Coulomb forces evaluated once every this many DEM steps and applied as impulses at their ends (Strang splitting) [steps]; 0 - inside every midpoint step; paper mode always 0."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
                               description: "n_c, steps per contact time [1]."}
