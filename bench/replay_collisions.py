@@ -5,12 +5,13 @@ The agglomerates of the late stages of a run decide what a whole population cost
 ``--collisions`` pairs from the final state of a population file with the KMC's own pair
 probabilities Gamma_ij / Gamma (physics.md section 8, from the configuration stored in the
 file), each with its rms speed v_ij and its own random numbers for the impact parameter and
-the orientations (section 7), and runs every collision in each ``--modes`` in turn (and with
-``--set FIELD=VALUE ...`` once more with those contact parameters changed).  It
-prints, per mode: collisions that ran the DEM, resolved steps, resolved wall time and its
-cost per step [us] (the core's own clock), the wall time of the whole calls, and the mean
-N_DEM weighted by steps; then the wall-time ratios measured in the same run; and a SHA-1
-digest of every collision's outcome (fragment sizes, steps, final positions and velocities).
+the orientations (section 7), and runs every collision in each ``--modes`` in turn with the
+contact parameters stored in the file ("as stored") and with ``--set FIELD=VALUE ...`` once
+more with those changed.  It prints, per mode: collisions that ran the DEM, resolved steps,
+resolved wall time and its cost per step [us] (the core's own clock), the wall time of the
+whole calls, and the mean N_DEM weighted by steps; then the wall-time ratios measured in the
+same run; and a SHA-1 digest of every collision's outcome (fragment sizes, steps, final
+positions and velocities).
 Two builds give the same digest exactly when they compute bitwise the same collisions,
 which is how a change meant to be bitwise neutral is checked.
 
@@ -178,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
         f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
     )
-    settings = [("defaults", config.contact)]
+    settings = [("as stored", config.contact)]  # the file's contact parameters
     if args.set:
         try:
             changed = dataclasses.replace(config.contact, **dict(args.set))

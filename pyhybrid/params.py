@@ -71,7 +71,8 @@ class ContactParams:
         impulses conserve linear and angular momentum exactly).  0: every force inside every
         midpoint step, as in paper mode (physics.md section 5), which always uses 0.
         Default 4 (README "Collision modes").
-    steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5).
+    steps_per_contact : n_c, steps per contact time: dt = t_c(g_max) / n_c (section 5;
+        fast mode: n_c / fast_dt_factor).
     dt_normal_speed : True: take g_max as the largest normal speed |v_ij . r_ij| / r_ij of
         the candidate pairs, the impact speed that sets the HKK contact time, instead of the
         largest |v_ij| (section 5, the paper's rule: False).  Rigid rotation of touching

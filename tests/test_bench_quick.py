@@ -131,7 +131,7 @@ def test_replay_collisions_quick(tmp_path: Path) -> None:
          "fast_dt_factor=1", "--json", str(out))  # fmt: skip
     rec = json.loads(out.read_text())
     assert [(r["mode"], r["setting"]) for r in rec["rows"]] == [
-        ("fast", "defaults"), ("paper", "defaults"),
+        ("fast", "as stored"), ("paper", "as stored"),
         ("fast", "fast_dt_factor=1.0"), ("paper", "fast_dt_factor=1.0")]  # fmt: skip
     # paper mode ignores the fast-mode step factor: bitwise the same collisions
     assert rec["rows"][1]["digest"] == rec["rows"][3]["digest"]

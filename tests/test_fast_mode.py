@@ -83,8 +83,8 @@ def test_fast_mode_conserves_linear_momentum_and_angular_momentum() -> None:
     test_coulomb_split.py)."""
     rng = np.random.default_rng(4)
     for _ in range(4):
-        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=rng, mode="fast",
-                         params=ph.ContactParams(dt_normal_speed=False, fast_dt_factor=1.0))  # fmt: skip
+        p = ph.ContactParams(dt_normal_speed=False, fast_dt_factor=1.0)
+        res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=rng, mode="fast", params=p)
         s = res.stats
         assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
         L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
