@@ -150,7 +150,7 @@ def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
 @pytest.mark.parametrize("g", [0.1, 1.0, 10.0])
 def test_fast_mode_resolves_impacts_with_n_c_over_fast_dt_factor_steps(g: float) -> None:
     """Fast mode scales both bounds of the step rule (section 5): an impact takes
-    t_c(g) / (n_c / fast_dt_factor), exactly fast_dt_factor times paper mode's step, and
+    t_c(g) / (n_c / fast_dt_factor), fast_dt_factor times paper mode's step, and
     its restitution stays within 1 % of the HKK law's Pade form (the analytic reference of
     test_contact_laws.py; measured 0.24-0.58 % below it, 0.07-0.25 % with n_c = 50)."""
     p = ph.ContactParams()
