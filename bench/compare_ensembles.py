@@ -15,7 +15,9 @@ ensembles observable by observable with the populations as the independent sampl
 - the size distribution at the end, pooled over the populations of a variant (the paper's
   combined population): the Kolmogorov-Smirnov distance between the pooled distributions,
   with a permutation p-value that permutes whole populations between the two ensembles (the
-  sizes within one population are not independent).
+  sizes within one population are not independent); and its exponential tail, M* of Table 2
+  (the maximum-likelihood fit of M >= 2 <M>, ``pyhybrid.analysis.asd``), with the
+  permutation p-value of |M*_variant - M*_ref| from the same permutations.
 
 For every scalar observable: Mann-Whitney and Kolmogorov-Smirnov two-sample p-values, the
 difference of the means with a 95 % bootstrap interval (populations resampled with
@@ -53,6 +55,7 @@ import numpy as np
 from scipy import stats
 
 import pyhybrid as ph
+from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
@@ -226,22 +229,38 @@ def _ks_distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(stats.ks_2samp(a, b).statistic)
 
 
-def compare_pooled_sizes(x: Sequence[np.ndarray], y: Sequence[np.ndarray],
-                         rng: np.random.Generator) -> dict[str, float]:  # fmt: skip
-    """KS distance of the pooled final size distributions, with a permutation p-value over
-    whole populations (module docstring)."""
+def tail_m_star(sizes: np.ndarray) -> float:
+    """M* [particles] of the exponential tail M >= 2 <M> of pooled sizes (Table 2's fit,
+    :func:`pyhybrid.analysis.asd.fit_exponential_tail`; NaN for fewer than 10 tail
+    agglomerates)."""
+    u, c = np.unique(sizes, return_counts=True)
+    asd = size_distribution(u, c)
+    return fit_exponential_tail(asd, 2.0 * asd.mean_size).m_star
+
+
+def compare_pooled_sizes(
+    x: Sequence[np.ndarray], y: Sequence[np.ndarray], rng: np.random.Generator
+) -> tuple[dict[str, float], dict[str, float]]:
+    """KS distance of the pooled final size distributions, and the difference of their tail
+    M*, each with a permutation p-value over whole populations (module docstring)."""
     both = list(x) + list(y)
-    d0 = _ks_distance(np.concatenate(x), np.concatenate(y))
-    hits = 0
+    pooled_x, pooled_y = np.concatenate(x), np.concatenate(y)
+    d0 = _ks_distance(pooled_x, pooled_y)
+    mx, my = tail_m_star(pooled_x), tail_m_star(pooled_y)
+    dm0 = abs(my - mx)
+    hits = hits_m = 0
     for _ in range(N_PERM):
         perm = rng.permutation(len(both))
         px = np.concatenate([both[k] for k in perm[: len(x)]])
         py = np.concatenate([both[k] for k in perm[len(x) :]])
         hits += _ks_distance(px, py) >= d0 - 1e-12
-    pooled_x, pooled_y = np.concatenate(x), np.concatenate(y)
-    return {"ks_distance": d0, "perm_p": (hits + 1) / (N_PERM + 1),
+        hits_m += bool(abs(tail_m_star(py) - tail_m_star(px)) >= dm0 - 1e-12)
+    dist = {"ks_distance": d0, "perm_p": (hits + 1) / (N_PERM + 1),
             "mean_ref": float(pooled_x.mean()), "mean_var": float(pooled_y.mean()),
             "n_ref": float(pooled_x.size), "n_var": float(pooled_y.size)}  # fmt: skip
+    tail = {"m_star_ref": mx, "m_star_var": my, "rel_m_star": (my - mx) / mx,
+            "perm_p": (hits_m + 1) / (N_PERM + 1) if math.isfinite(dm0) else math.nan}
+    return dist, tail
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
@@ -271,7 +290,7 @@ def compare_ensembles(ref: dict[str, Any], var: dict[str, Any], seed: int = 1) -
         names = [k for k in ox[0] if k not in ("final_sizes", "wall_time_s")]
         rows = {k: compare_scalar(np.array([o[k] for o in ox]), np.array([o[k] for o in oy]),
                                   rng) for k in names}  # fmt: skip
-        rows["final_size_distribution"] = compare_pooled_sizes(
+        rows["final_size_distribution"], rows["final_tail_m_star"] = compare_pooled_sizes(
             [o["final_sizes"] for o in ox], [o["final_sizes"] for o in oy], rng)
         wx = np.array([o["wall_time_s"] for o in ox])
         wy = np.array([o["wall_time_s"] for o in oy])
@@ -308,6 +327,11 @@ def print_comparison(name: str, cmp: dict[str, Any], ref: str = REFERENCE) -> No
         print(f"{'observable':28s} {'ref':>9s} {'variant':>9s} {'rel. diff [95 % CI]':>26s} "
               f"{'detect.':>8s} {'g':>6s} {'MW p':>6s} {'KS p':>6s}")
         for k, r in c["observables"].items():
+            if "m_star_ref" in r:
+                print(f"{'final tail M* (pooled)':28s} {r['m_star_ref']:9.3f} "
+                      f"{r['m_star_var']:9.3f} {format(r['rel_m_star'], '+.1%'):>26s} {'':8s} "
+                      f"{'':6s} {'perm':>6s} {r['perm_p']:6.3f}")  # fmt: skip
+                continue
             if "ks_distance" in r:
                 print(f"{'final sizes (pooled)':28s} {r['mean_ref']:9.3f} {r['mean_var']:9.3f} "
                       f"{'KS distance ' + format(r['ks_distance'], '.3f'):>26s} {'':8s} "

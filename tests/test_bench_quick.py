@@ -55,6 +55,8 @@ def test_compare_ensembles_quick(tmp_path: Path) -> None:
     assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
             "first_top_up_yr", "final_size_distribution"} <= set(obs)  # fmt: skip
     assert 0 < obs["final_size_distribution"]["perm_p"] <= 1
+    tail = obs["final_tail_m_star"]  # NaN when the tiny run has < 10 tail agglomerates
+    assert set(tail) == {"m_star_ref", "m_star_var", "rel_m_star", "perm_p"}
     assert isinstance(rec["passes"], bool) and rec["n_tests"] > 0
     # a rerun adds nothing and compares the same files
     _run("compare_ensembles.py", "study", str(tmp_path / "runs"), "--quick", "--json", str(out))
@@ -179,3 +181,21 @@ def test_compare_lammps_splitting_inputs_without_lammps(monkeypatch: pytest.Monk
     )
     with pytest.raises(ValueError, match="multiple"):
         cl["lammps_input"]("full_respa", {**sysd, "steps": 901}, cfg, "system.data", 100.0)
+
+
+def test_compare_ensembles_tail_m_star() -> None:
+    """The tail M* of pooled sizes against geometric samples of known M* = -1 / ln r (the
+    maximum-likelihood fit is unbiased for them, pyhybrid.analysis.asd), and its
+    permutation test: same M* not rejected, twice the M* rejected."""
+    mod = runpy.run_path(str(BENCH / "compare_ensembles.py"), run_name="compare_ensembles")
+    rng = np.random.default_rng(3)
+
+    def ensemble(m_star: float) -> list[np.ndarray]:  # 16 populations of 60 sizes >= 1
+        return [rng.geometric(1.0 - np.exp(-1.0 / m_star), 60) for _ in range(16)]
+
+    a, b, c = ensemble(8.0), ensemble(8.0), ensemble(16.0)
+    assert mod["tail_m_star"](np.concatenate(a)) == pytest.approx(8.0, rel=0.25)
+    _, same = mod["compare_pooled_sizes"](a, b, rng)
+    _, twice = mod["compare_pooled_sizes"](a, c, rng)
+    assert same["perm_p"] > 0.01
+    assert twice["perm_p"] < 0.01 and twice["rel_m_star"] > 0.5
