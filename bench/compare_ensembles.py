@@ -15,9 +15,11 @@ ensembles observable by observable with the populations as the independent sampl
 - the size distribution at the end, pooled over the populations of a variant (the paper's
   combined population): the Kolmogorov-Smirnov distance between the pooled distributions,
   with a permutation p-value that permutes whole populations between the two ensembles (the
-  sizes within one population are not independent); and its exponential tail, M* of Table 2
-  (the maximum-likelihood fit of M >= 2 <M>, ``pyhybrid.analysis.asd``), with the
-  permutation p-value of |M*_variant - M*_ref| from the same permutations.
+  sizes within one population are not independent); and its exponential tail M*, Table 2's
+  maximum-likelihood fit (physics.md section 9, ``pyhybrid.analysis.asd``) over M >= 2 <M>
+  (the default run's Table 2 starts at 3 <M>; in 32 populations of <M> = 4.4 the tail then
+  holds about 130 agglomerates instead of 50), with the permutation p-value of |M*_variant - M*_ref| from
+  the same permutations.
 
 For every scalar observable: Mann-Whitney and Kolmogorov-Smirnov two-sample p-values, the
 difference of the means with a 95 % bootstrap interval (populations resampled with
@@ -230,7 +232,8 @@ def _ks_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def tail_m_star(sizes: np.ndarray) -> float:
-    """M* [particles] of the exponential tail M >= 2 <M> of pooled sizes (Table 2's fit,
+    """M* [particles] of the exponential tail M >= 2 <M> of pooled sizes (Table 2's
+    maximum-likelihood fit, physics.md section 9,
     :func:`pyhybrid.analysis.asd.fit_exponential_tail`; NaN for fewer than 10 tail
     agglomerates)."""
     u, c = np.unique(sizes, return_counts=True)

@@ -92,8 +92,8 @@ def test_fast_mode_conserves_linear_momentum_and_angular_momentum() -> None:
 
 
 def test_fast_mode_default_step_rule_converges_in_angular_momentum() -> None:
-    """With fast mode's default step rule (the normal speed, physics.md section 5, and the
-    largest step fast_dt_factor x dt_max) spinning pairs take larger steps, so the midpoint
+    """With fast mode's default step rule (the normal speed, physics.md section 5, and both
+    step bounds x fast_dt_factor) spinning pairs take larger steps, so the midpoint
     method's O(dt^2) angular momentum error is larger (up to a few 1e-6 relative for these
     dimers); it must still fall with the step, by more than 4x for 4x smaller steps (16x
     for a second-order error; fast_dt_factor 1, so that dt_max is the largest step).  The

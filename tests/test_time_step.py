@@ -116,8 +116,15 @@ def test_slip_relaxation_is_stable_below_two_gamma_over_k(factor: float) -> None
     assert (err < 1e-9) == (factor < 1.0)
 
 
+def rolling_slider_bound(p: ph.ContactParams) -> float:
+    """The sliders' step bound with Table 1, 0.5 / (rolling dashpot rate gamma_r R_r^2 /
+    I_eff), I_eff = 0.05 (test_stiff_sliders_get_a_stable_step): 1.67e-3 tau."""
+    return 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)
+
+
 def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
-    """Fast mode's largest step is fast_dt_factor x dt_max, paper mode's dt_max (section 5)."""
+    """Fast mode's largest step is fast_dt_factor x dt_max, paper mode's dt_max (section 5;
+    the other bound, t_c / n_c, in the next test)."""
     p = ph.ContactParams()
     assert p.fast_dt_factor == 2.0
     assert p.resolved("fast").dt_max == 2.0 * p.dt_max
@@ -134,9 +141,8 @@ def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
     assert largest["paper", 2.0] == p.dt_max
     assert largest["fast", 1.0] == p.dt_max
     assert largest["fast", 1.5] == 1.5 * p.dt_max
-    # at 2: capped by the sliders' stability bound, 0.5 / (rolling dashpot rate
-    # gamma_r R_r^2 / I_eff) = 1.67e-3 tau with Table 1 (test_stiff_sliders_get_a_stable_step)
-    bound = 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)
+    # at 2: capped by the sliders' stability bound
+    bound = rolling_slider_bound(p)
     assert bound < 2.0 * p.dt_max
     assert largest["fast", 2.0] == bound
     with pytest.raises(ValueError, match="fast_dt_factor"):
@@ -153,17 +159,15 @@ def test_fast_mode_resolves_impacts_with_n_c_over_fast_dt_factor_steps(g: float)
     t_c(g) / (n_c / fast_dt_factor), fast_dt_factor times paper mode's step, and
     its restitution stays within 1 % of the HKK law's Pade form (the analytic reference of
     test_contact_laws.py; measured 0.24-0.58 % below it, 0.07-0.25 % with n_c = 50)."""
-    p = ph.ContactParams()
+    p = ph.ContactParams(**NEAR)
     assert p.resolved("fast").steps_per_contact == p.steps_per_contact / p.fast_dt_factor
     assert p.resolved("paper").steps_per_contact == p.steps_per_contact
     a, b = ph.monomer(0.0), ph.monomer(0.0)
-    p = ph.ContactParams(**NEAR)
     runs = {mode: ph.collide(a, b, g, impact_parameter=0.0, params=p, mode=mode)
             for mode in ("paper", "fast")}  # fmt: skip
     dt_paper, dt_fast = (runs[m].stats["dt_min"] for m in ("paper", "fast"))
     t_c = p.contact_time_coeff * g**-p.contact_time_exponent
     assert dt_paper == pytest.approx(min(t_c / 50, p.dt_max), rel=1e-12)
-    bound = 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)  # the sliders' bound, 1.67e-3
-    assert dt_fast == pytest.approx(min(t_c / 25, bound), rel=1e-12)
+    assert dt_fast == pytest.approx(min(t_c / 25, rolling_slider_bound(p)), rel=1e-12)
     e = restitution(runs["fast"], g)
     assert e == pytest.approx(pade_restitution(g), rel=0.01)

@@ -178,7 +178,7 @@ properties:
           fast_coulomb_every: {type: integer, minimum: 0, default: 4,
                                description: "Fast mode - Coulomb forces evaluated once every this many DEM steps and applied as impulses at their ends (Strang splitting) [steps]; 0 - inside every midpoint step; paper mode always 0."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
-                              description: "n_c, steps per contact time [1]."}
+                              description: "n_c, steps per contact time [1]; fast mode n_c / fast_dt_factor."}
           dt_normal_speed: {type: [boolean, "null"], default: null,
                             description: "dt from the normal speed of candidate pairs instead of |v_ij| (section 5); null - the mode's rule (paper - |v_ij|, fast - the normal speed)."}
           contact_time_coeff: {type: number, exclusiveMinimum: 0, default: 0.0179,
