@@ -18,8 +18,8 @@ ensembles observable by observable with the populations as the independent sampl
   sizes within one population are not independent); and its exponential tail M*, Table 2's
   maximum-likelihood fit (physics.md section 9, ``pyhybrid.analysis.asd``) over M >= 2 <M>
   (the default run's Table 2 starts at 3 <M>; in 32 populations of <M> = 4.4 the tail then
-  holds about 130 agglomerates instead of 50), with the permutation p-value of |M*_variant - M*_ref| from
-  the same permutations.
+  holds about 130 agglomerates instead of 50), with the permutation p-value of
+  |M*_variant - M*_ref| from the same permutations.
 
 For every scalar observable: Mann-Whitney and Kolmogorov-Smirnov two-sample p-values, the
 difference of the means with a 95 % bootstrap interval (populations resampled with
