@@ -83,10 +83,9 @@ static inline void slider1_select(double k, double gamma, double f_c, double x0,
     *d0 = stick ? v0 : (e0 - k * x0) / gamma;
 }
 
-/* Scratch blocks of hyb_contacts_eval (HYB_CONTACT_SCRATCH blocks of `stride` doubles). */
+/* Blocks of a chunk of hyb_contacts_eval (N_BLOCKS blocks of `stride` doubles). */
 enum { R0, R1, R2, V0, V1, V2, WI0, WI1, WI2, WJ0, WJ1, WJ2, S0, E0 = S0 + HYB_SPRING_LEN,
        VM0 = E0 + HYB_SPRING_LEN, FN = VM0 + HYB_SPRING_LEN, OUT0, N_BLOCKS = OUT0 + 10 };
-_Static_assert(N_BLOCKS == HYB_CONTACT_SCRATCH, "scratch blocks of hyb_contacts_eval");
 
 /* The laws of sections 2-3 on contiguous arrays of pairs: no gathers, no branches.  Writes
  * the C-SDS spring rates (E), the relative velocities v_t, v_r, w_s and clamped F_n of
@@ -181,42 +180,63 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
     }
 }
 
+/* Contacts per chunk: the chunk's blocks (N_BLOCKS x HYB_CHUNK doubles, 11 kB) stay in the
+ * L1 cache between the gather, the kernel and the sums, and live on the stack, so that the
+ * gather addresses them from one base register.  At 250 particles this takes a third off
+ * the step against one pass over all pairs (README "Cost of a whole population"). */
+enum { HYB_CHUNK = 32 };
+
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
                        const double *u, const double *sp, double *dsp, double *vmid,
-                       double *fnmid, double *b, int stride, const double **out) {
+                       double *fnmid, double *F, double *T, double *max_overlap) {
     const double *x = u, *y = u + n, *z = u + 2 * n, *vx = u + 3 * n, *vy = u + 4 * n,
                  *vz = u + 5 * n, *wx = u + 6 * n, *wy = u + 7 * n, *wz = u + 8 * n;
-    double *blk[N_BLOCKS];
-    for (int k = 0; k < N_BLOCKS; k++) blk[k] = b + (size_t)k * (size_t)stride;
-    for (int c = 0; c < nc; c++) { /* gather the pairs into contiguous blocks */
-        const int i = ci[c], j = cj[c];
-        blk[R0][c] = x[i] - x[j];
-        blk[R1][c] = y[i] - y[j];
-        blk[R2][c] = z[i] - z[j];
-        blk[V0][c] = vx[i] - vx[j];
-        blk[V1][c] = vy[i] - vy[j];
-        blk[V2][c] = vz[i] - vz[j];
-        blk[WI0][c] = wx[i];
-        blk[WI1][c] = wy[i];
-        blk[WI2][c] = wz[i];
-        blk[WJ0][c] = wx[j];
-        blk[WJ1][c] = wy[j];
-        blk[WJ2][c] = wz[j];
-        for (int q = 0; q < HYB_SPRING_LEN; q++)
-            blk[S0 + q][c] = sp[(size_t)c * HYB_SPRING_LEN + q];
-    }
-    contacts_kernel(p, nc, b, stride);
-    if (!p->classic_sds) {
-        for (int c = 0; c < nc; c++) /* back to the per-contact layout of the springs */
-            for (int q = 0; q < HYB_SPRING_LEN; q++)
-                dsp[(size_t)c * HYB_SPRING_LEN + q] = blk[E0 + q][c];
-    } else { /* classic SDS: springs are not ODE state; keep what the reset needs */
-        memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double));
-        for (int c = 0; c < nc; c++) {
-            for (int q = 0; q < HYB_SPRING_LEN; q++)
-                vmid[(size_t)c * HYB_SPRING_LEN + q] = blk[VM0 + q][c];
-            fnmid[c] = blk[FN][c];
+    double b[N_BLOCKS][HYB_CHUNK] __attribute__((aligned(64)));
+    if (p->classic_sds) memset(dsp, 0, HYB_SPRING_LEN * (size_t)nc * sizeof(double));
+    for (int c0 = 0; c0 < nc; c0 += HYB_CHUNK) {
+        const int m = nc - c0 < HYB_CHUNK ? nc - c0 : HYB_CHUNK;
+        const int *ic = ci + c0, *jc = cj + c0;
+        const double *s = sp + (size_t)c0 * HYB_SPRING_LEN;
+        for (int k = 0; k < m; k++) { /* gather the pairs into contiguous blocks */
+            const int i = ic[k], j = jc[k];
+            b[R0][k] = x[i] - x[j];
+            b[R1][k] = y[i] - y[j];
+            b[R2][k] = z[i] - z[j];
+            b[V0][k] = vx[i] - vx[j];
+            b[V1][k] = vy[i] - vy[j];
+            b[V2][k] = vz[i] - vz[j];
+            b[WI0][k] = wx[i];
+            b[WI1][k] = wy[i];
+            b[WI2][k] = wz[i];
+            b[WJ0][k] = wx[j];
+            b[WJ1][k] = wy[j];
+            b[WJ2][k] = wz[j];
+            for (int q = 0; q < HYB_SPRING_LEN; q++) b[S0 + q][k] = s[k * HYB_SPRING_LEN + q];
+        }
+        contacts_kernel(p, m, &b[0][0], HYB_CHUNK);
+        if (!p->classic_sds) { /* back to the per-contact layout of the springs */
+            double *d = dsp + (size_t)c0 * HYB_SPRING_LEN;
+            for (int k = 0; k < m; k++)
+                for (int q = 0; q < HYB_SPRING_LEN; q++) d[k * HYB_SPRING_LEN + q] = b[E0 + q][k];
+        } else { /* classic SDS: springs are not ODE state; keep what the reset needs */
+            for (int k = 0; k < m; k++) {
+                for (int q = 0; q < HYB_SPRING_LEN; q++)
+                    vmid[(size_t)(c0 + k) * HYB_SPRING_LEN + q] = b[VM0 + q][k];
+                fnmid[c0 + k] = b[FN][k];
+            }
+        }
+        for (int k = 0; k < m; k++) { /* the sums, in contact order */
+            const double xi = b[OUT0 + 9][k];
+            if (!(xi > 0.0)) continue;
+            if (xi > *max_overlap) *max_overlap = xi;
+            const int i = ic[k], j = jc[k];
+            for (int a = 0; a < 3; a++) {
+                const double Fi = b[OUT0 + a][k];
+                F[a * n + i] += Fi;
+                F[a * n + j] -= Fi;
+                T[a * n + i] += b[OUT0 + 3 + a][k];
+                T[a * n + j] += b[OUT0 + 6 + a][k];
+            }
         }
     }
-    *out = blk[OUT0];
 }

@@ -26,22 +26,8 @@ void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp,
     else /* fast mode's Coulomb splitting: only the near pairs here (below) */
         hyb_split_near_forces(w, u, 1.0, F);
     /* contacts: the laws of every candidate pair, then their sums in contact order */
-    const int nc = w->nc, cap = w->cap;
-    const double *co; /* F_i, T_i, T_j, xi: blocks of cap doubles */
-    hyb_contacts_eval(p, nc, w->ci, w->cj, n, u, sp, dsp, w->vmid, w->fnmid, w->cscr, cap, &co);
-    for (int c = 0; c < nc; c++) {
-        double xi = co[9 * cap + c];
-        if (!(xi > 0.0)) continue;
-        if (xi > w->max_overlap) w->max_overlap = xi;
-        int i = w->ci[c], j = w->cj[c];
-        for (int a = 0; a < 3; a++) {
-            double Fi = co[a * cap + c];
-            F[a * n + i] += Fi;
-            F[a * n + j] -= Fi;
-            T[a * n + i] += co[(3 + a) * cap + c];
-            T[a * n + j] += co[(6 + a) * cap + c];
-        }
-    }
+    hyb_contacts_eval(p, w->nc, w->ci, w->cj, n, u, sp, dsp, w->vmid, w->fnmid, F, T,
+                      &w->max_overlap);
     for (int k = 0; k < 3 * n; k++) T[k] *= 1.0 / HYB_I_P;
 }
 

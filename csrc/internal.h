@@ -51,7 +51,6 @@ typedef struct {
     double *sp, *sp0, *dsp;
     double *vmid;          /* per candidate: v_t, v_r, w_s at the last evaluation (classic SDS) */
     double *fnmid;         /* per candidate: clamped F_n at the last evaluation (classic SDS) */
-    double *cscr;          /* HYB_CONTACT_SCRATCH blocks of cap doubles: hyb_contacts_eval */
     int *ci_new, *cj_new;  /* scratch for rebuilding the candidate list */
     double *sp_new;
     int nv, vcap;          /* Verlet list: pairs closer than 1 + skin at the last rebuild */
@@ -78,15 +77,13 @@ typedef struct {
 } hyb_ws;
 
 /* contact.c: the contact laws of all candidate pairs at once (sections 2-3), vectorised
- * over pairs.  C-SDS: fills the spring rates dsp.  Classic SDS: dsp is zero, and vmid (v_t,
- * v_r, w_s) and fnmid (clamped F_n) receive what the springs' reset needs.  *out points to
- * 10 blocks of `stride` doubles inside the scratch b (HYB_CONTACT_SCRATCH blocks of stride
- * doubles, stride >= nc): F_i (3), T_i (3), T_j (3) and the overlap xi, all but xi zero
- * where xi <= 0.  F_i is the force on i (on j: -F_i). */
-#define HYB_CONTACT_SCRATCH 44
+ * over pairs, added to the forces F and torques T (3 blocks of n doubles each; F_i on i,
+ * -F_i on j) in contact order, and the largest overlap into *max_overlap.  C-SDS: fills the
+ * spring rates dsp.  Classic SDS: dsp is zero, and vmid (v_t, v_r, w_s) and fnmid (clamped
+ * F_n) receive what the springs' reset needs. */
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,
                        const double *u, const double *sp, double *dsp, double *vmid,
-                       double *fnmid, double *b, int stride, const double **out);
+                       double *fnmid, double *F, double *T, double *max_overlap);
 
 /* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);

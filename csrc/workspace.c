@@ -6,7 +6,7 @@
 
 void hyb_ws_free(hyb_ws *w) {
     void *ptrs[] = {w->u,  w->u0,     w->du,     w->q,      w->origin, w->ci,   w->cj,
-                    w->sp, w->sp0,    w->dsp,    w->vmid,   w->fnmid,  w->cscr,  w->ci_new,
+                    w->sp, w->sp0,    w->dsp,    w->vmid,   w->fnmid,  w->ci_new,
                     w->cj_new, w->sp_new, w->parent, w->label, w->frag,
                     w->vi,     w->vj,     w->xref, w->fscratch, w->members, w->fstart, w->split.fc,
                     w->split.fk, w->split.ni, w->split.nj};
