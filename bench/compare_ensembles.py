@@ -61,16 +61,18 @@ from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_split4_nc25`` is fast mode with its defaults (the KMC default: switch gap,
+#: ``fast_rigid_tr`` is fast mode with its defaults (the KMC default: switch gap,
 #: normal-speed step rule, both step bounds x fast_dt_factor 2, Coulomb impulses every 4
-#: steps); ``fast_split2`` the default before it (every 2 steps, impacts at n_c = 50:
-#: steps_per_contact 100 / fast_dt_factor 2), ``fast_dt2`` the one before that (Coulomb
+#: steps, rigid fragments after t_r); ``fast_split4_nc25`` the default before it (resolved
+#: after t_r down to the refreeze gap, as every older variant); ``fast_split2`` the one
+#: before that (every 2 steps, impacts at n_c = 50: steps_per_contact 100 /
+#: fast_dt_factor 2), ``fast_dt2`` the one before that (Coulomb
 #: inside every step), ``fast_gap_normal_dt`` the one before that (largest step dt_max),
 #: ``fast`` the fast mode soft within the paper's freezing window with the paper's step
 #: rule (the first default).
-_DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0}
+_DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
 _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
-         "steps_per_contact": 100.0}  # fmt: skip
+         "steps_per_contact": 100.0, "fast_rigid_after_recede": False}  # fmt: skip
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -81,7 +83,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split2": ("fast", {**_NC50, "fast_coulomb_every": 2}),
     "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
     "fast_split4_nc25": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                                  "fast_dt_factor": 2.0, "fast_coulomb_every": 4}),  # fmt: skip
+                                  "fast_dt_factor": 2.0, "fast_coulomb_every": 4,
+                                  "fast_rigid_after_recede": False}),  # fmt: skip
+    "fast_rigid_tr": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
+                               "fast_dt_factor": 2.0, "fast_coulomb_every": 4,
+                               "fast_rigid_after_recede": True}),  # fmt: skip
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

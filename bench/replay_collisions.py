@@ -21,6 +21,7 @@ dimers to T yr in fast mode (``config/config.yaml`` otherwise).
     python bench/replay_collisions.py results/q~1.1/pop~0.h5 --collisions 40
     python bench/replay_collisions.py --generate 50 30 --charge 1.1 --modes fast paper
     python bench/replay_collisions.py POP.h5 --set fast_dt_factor=1   # default vs dt_max
+    python bench/replay_collisions.py POP.h5 --min-particles 150   # the large collisions
     python bench/replay_collisions.py --quick --json replay.json
 
 Nothing is asserted about timings.  The machine's load shows in every number: run it alone.
@@ -54,14 +55,19 @@ MODES = ("fast", "paper")
 
 
 def draw_pairs(aggs: list[Agglomerate], config: ph.KMCConfig, k: int,
-               rng: np.random.Generator) -> list[tuple[int, int, float]]:  # fmt: skip
+               rng: np.random.Generator, min_particles: int = 0
+               ) -> list[tuple[int, int, float]]:  # fmt: skip
     """``k`` pairs (i < j) drawn with probability Gamma_ij / Gamma, with their rms speeds
-    v_ij [d/tau] (section 8; the volume only scales Gamma and does not matter here)."""
+    v_ij [d/tau] (section 8; the volume only scales Gamma and does not matter here), among
+    the pairs of at least ``min_particles`` particles together."""
     kernel = make_kernel(config)
     props = Props.of(aggs, config.gas)
     n = len(aggs)
     volume = representative_volume(int(props.size.sum()), config.gas)
     rates = np.triu(kernel.rates(props, props, volume), 1)
+    rates[props.size[:, None] + props.size[None, :] < min_particles] = 0.0
+    if not rates.sum() > 0:
+        raise ValueError(f"no pair of agglomerates has >= {min_particles} particles")
     speed = kernel.speed(props, props)
     flat = rates.ravel() / rates.sum()
     picks = rng.choice(n * n, size=k, p=flat)
@@ -139,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--charge", type=float, default=1.1, help="with --generate")
     ap.add_argument("--collisions", type=int, default=40)
+    ap.add_argument("--min-particles", type=int, default=0,
+                    help="draw only among pairs of at least this many particles together "
+                         "(the large collisions that dominate a late population's cost)")
     ap.add_argument("--modes", nargs="+", default=["fast"], choices=MODES)
     ap.add_argument(
         "--set",
@@ -169,7 +178,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{path}: fewer than two agglomerates at the end; nothing to replay")
         return 1
     rng = np.random.default_rng(args.seed)
-    pairs = draw_pairs(aggs, config, args.collisions, rng)
+    try:
+        pairs = draw_pairs(aggs, config, args.collisions, rng, args.min_particles)
+    except ValueError as err:
+        ap.error(str(err))
     sizes = np.array([a.size for a in aggs])
     print(
         f"pyhybrid {ph.__version__} core build {ph.core_build_hash()}; python "
@@ -178,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
         f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
+        + (f" among pairs of >= {args.min_particles} particles" if args.min_particles else "")
     )
     settings = [("as stored", config.contact)]  # the file's contact parameters
     if args.set:

@@ -208,11 +208,21 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* fast mode: may the current fragments, all quiescent, move as rigid bodies? (far apart) */
-static int may_freeze_quiet(hyb_ws *w, const hyb_params *p) {
+/* fast mode: may the current fragments, all quiescent, move as rigid bodies?  1: far
+ * apart, every gap beyond freeze_gap_factor x switch_gap, handing back to the resolved DEM
+ * below the switch gap (*thaw_gap).  2: after t_r with fast_rigid_after_recede (the
+ * outcome settled: every fragment quiescent, receding and unbound), every gap beyond the
+ * switch gap itself, the same hysteresis one factor lower: back below switch_gap /
+ * freeze_gap_factor.  0: not yet. */
+static int may_freeze_quiet(hyb_ws *w, const hyb_params *p, int settled, double *thaw_gap) {
+    *thaw_gap = p->switch_gap;
     if (w->nfrag < 2) return 1;
     if (p->fast_paper_thaw && !hyb_fragments_isolated(w, p->freeze_distance_factor)) return 0;
-    return hyb_fragments_min_gap(w) > p->freeze_gap_factor * p->switch_gap;
+    const double gap = hyb_fragments_min_gap(w);
+    if (gap > p->freeze_gap_factor * p->switch_gap) return 1;
+    if (!settled || !(gap > p->switch_gap)) return 0;
+    *thaw_gap = p->switch_gap / p->freeze_gap_factor;
+    return 2;
 }
 
 static int touching_between_bodies(const hyb_ws *w) {
@@ -305,12 +315,17 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     w.split.every = fast ? p->fast_coulomb_every : 0; /* paper mode: the midpoint step */
 
     const double t_cap = p->t_cap_factor * d_init / v_init;
-    double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now();
+    double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now(), thaw_gap = p->switch_gap;
     long steps = 0, trace_next = s->trace_every;
-    int rigid = 0;
+    int rigid = 0; /* 1, or 2: entered with the lower hysteresis after t_r */
+    /* after t_r, the lower hysteresis of may_freeze_quiet until a rigid phase entered with
+     * it hands back; only where t_r means unbound (the paper's literal "receding" does not) */
+    int settled_rigid = fast && p->fast_rigid_after_recede && !p->fast_paper_thaw &&
+                        p->end_rule != HYB_END_RECEDING;
     hyb_fragments(&w);
     /* bodies from a previous collision ended quiescent: freeze them at once if they still are */
-    if (fast && hyb_fragments_all_quiet(&w, p->temperature) && may_freeze_quiet(&w, p)) rigid = 1;
+    if (fast && hyb_fragments_all_quiet(&w, p->temperature))
+        rigid = may_freeze_quiet(&w, p, 0, &thaw_gap);
     if (s->trace_every > 0) {
         double g0;
         if (!hyb_candidates_build(&w, p, &g0)) FAIL(HYB_ERR_NOMEM, "out of memory");
@@ -318,11 +333,12 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     }
     for (;;) {
         if (rigid) {
+            const int entered = rigid;
             double t_enter = t, w_enter = now();
             out->wall_dem += w_enter - wall0;
             if (!hyb_bodies_freeze(&w, &rb)) FAIL(HYB_ERR_NOMEM, "out of memory (freezing)");
             out->n_freeze++;
-            hyb_bodies_ctl ctl = {t_cap, &out->recede_time, 0};
+            hyb_bodies_ctl ctl = {t_cap, &out->recede_time, thaw_gap, 0};
             int why = hyb_bodies_run(&rb, p, &ctl, &t);
             hyb_bodies_unfreeze(&w, &rb);
             hyb_bodies_free(&rb);
@@ -343,6 +359,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             }
             out->n_unfreeze++; /* a gap closed below switch_gap: back to the resolved DEM */
             t_quiet_all = -1.0;
+            if (entered == 2) settled_rigid = 0;
         }
         double g_max;
         if (!hyb_candidates_build(&w, p, &g_max)) FAIL(HYB_ERR_NOMEM, "out of memory");
@@ -414,7 +431,9 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         }
         if (fast && (quiet >= 0 ? quiet : hyb_fragments_all_quiet(&w, p->temperature))) {
             if (t_quiet_all < 0) t_quiet_all = t;
-            if (t - t_quiet_all >= p->temperature_window && may_freeze_quiet(&w, p)) rigid = 1;
+            if (t - t_quiet_all >= p->temperature_window)
+                rigid = may_freeze_quiet(&w, p, settled_rigid && !isnan(out->recede_time),
+                                         &thaw_gap);
         } else {
             t_quiet_all = -1.0;
         }

@@ -281,7 +281,7 @@ int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, dou
         gaps(rb, p->switch_gap, &gap, &vclose);
         /* hand over a little before the switch gap: the step limit below approaches it
          * geometrically and would never reach it */
-        if (gap < 1.05 * p->switch_gap) {
+        if (gap < 1.05 * ctl->thaw_gap) {
             reason = HYB_PHASE_GAP;
             break;
         }
@@ -293,7 +293,7 @@ int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, dou
         }
         double t1 = t_lim;
         /* no gap can close by more than vclose * dt within a step (to first order) */
-        if (vclose > 0.0) t1 = fmin(t1, *t + (gap - p->switch_gap) / vclose);
+        if (vclose > 0.0) t1 = fmin(t1, *t + (gap - ctl->thaw_gap) / vclose);
         if (p->fast_paper_thaw) { /* the paper's window: soft within the freezing distance */
             double margin = INFINITY, vrel = 0.0;
             for (int A = 0; A < rb->nb; A++)

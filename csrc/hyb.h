@@ -71,6 +71,11 @@ typedef struct {
     int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
                                         freeze_distance_factor x rho_max and refreezes only
                                         beyond it (the paper's window); 0: switch gap only */
+    int fast_rigid_after_recede;     /* 1: after t_r (every fragment quiescent, receding,
+                                        unbound) fast mode freezes the fragments beyond
+                                        switch_gap, thaws below switch_gap /
+                                        freeze_gap_factor (collide.c); 0: the same
+                                        hysteresis as before t_r */
     /* paper-mode freezing (physics.md section 6) */
     int freezing;                    /* 1: freeze quiescent, distant agglomerates (paper) */
     double freeze_distance_factor;   /* freeze beyond, unfreeze within, this x rho_max */

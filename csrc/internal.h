@@ -168,6 +168,7 @@ typedef struct {
 typedef struct {
     double t_cap;
     double *recede_time;  /* t_r, set when first found (NaN before) */
+    double thaw_gap;      /* hand back to the resolved DEM when a gap closes to this [d] */
     long steps;
 } hyb_bodies_ctl;
 

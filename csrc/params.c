@@ -42,6 +42,7 @@ void hyb_params_default(hyb_params *p) {
     p->multipole_distance_factor = 3.0; /* section 4: exact sum inside 3 rho_max */
     p->fast_paper_thaw = 1;        /* soft where the paper is: the validated window */
     p->fast_coulomb_every = 0;     /* fast mode: Coulomb inside the midpoint step */
+    p->fast_rigid_after_recede = 0;
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;
@@ -105,6 +106,8 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
     CHECK(p->freezing == 0 || p->freezing == 1, "freezing", p->freezing);
     CHECK(p->fast_paper_thaw == 0 || p->fast_paper_thaw == 1, "fast_paper_thaw",
           p->fast_paper_thaw);
+    CHECK(p->fast_rigid_after_recede == 0 || p->fast_rigid_after_recede == 1,
+          "fast_rigid_after_recede", p->fast_rigid_after_recede);
     CHECK(p->fast_coulomb_every >= 0, "fast_coulomb_every", p->fast_coulomb_every);
     CHECK(p->dt_normal_speed == 0 || p->dt_normal_speed == 1, "dt_normal_speed",
           p->dt_normal_speed);

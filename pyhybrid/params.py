@@ -110,6 +110,14 @@ class ContactParams:
         collision indistinguishable from paper mode).  False (default): soft only inside
         the switch gap; pass-bys dissipate a little less than in paper mode, and the
         populations cannot be told from paper mode's (README "Collision modes").
+    fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
+        section 7: every fragment quiescent, receding and unbound, so the outcome is
+        settled), the fragments move as rigid bodies to end_factor x t_r as soon as every
+        gap exceeds the switch gap, as they were rigid beyond it on the approach, and the
+        resolved DEM takes over again below switch_gap / freeze_gap_factor (then for the
+        rest of the collision as with False).  False: rigid again only beyond
+        freeze_gap_factor x switch_gap.  No effect with fast_paper_thaw or with
+        end_rule "receding", whose t_r does not mean unbound (README "Collision modes").
     freezing : paper mode: freeze quiescent agglomerates far from all others into rigid
         bodies (physics.md section 6, the paper's method); False: resolved DEM throughout.
     freeze_distance_factor : freeze beyond, unfreeze within, this times the extent of the
@@ -151,6 +159,7 @@ class ContactParams:
     ode_eps_abs: float = 1e-12
     multipole_distance_factor: float = 3.0
     fast_paper_thaw: bool = False
+    fast_rigid_after_recede: bool = True
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import pyhybrid as ph
+
 BENCH = Path(__file__).resolve().parent.parent / "bench"
 
 
@@ -142,6 +144,22 @@ def test_replay_collisions_quick(tmp_path: Path) -> None:
     # the same collisions give the same digest: the replay is deterministic
     _run("replay_collisions.py", "--quick", "--modes", "fast", "--json", str(out))
     assert json.loads(out.read_text())["rows"][0]["digest"] == rec["rows"][0]["digest"]
+
+
+def test_replay_draws_only_large_pairs_with_min_particles() -> None:
+    """--min-particles draws by KMC rate among the pairs of at least that many particles
+    together, and names the bound when no pair has them."""
+    mod = runpy.run_path(str(BENCH / "replay_collisions.py"), run_name="replay_collisions")
+    aggs = [ph.dimer(1.1)] * 6 + [ph.Agglomerate(np.arange(k)[:, None] * [0.99, 0, 0],
+                                                  [(-1) ** i for i in range(k)], q=1.1)
+                                   for k in (5, 9)]  # fmt: skip
+    config = ph.KMCConfig()
+    pairs = mod["draw_pairs"](aggs, config, 50, np.random.default_rng(1), 11)
+    # 2 + 9 and 5 + 9 particles; never 2 + 2 or 2 + 5
+    assert {j for _, j, _ in pairs} == {7} and {i for i, _, _ in pairs} <= set(range(7))
+    assert all(v > 0 for _, _, v in pairs)
+    with pytest.raises(ValueError, match=">= 15 particles"):
+        mod["draw_pairs"](aggs, config, 5, np.random.default_rng(1), 15)
 
 
 def test_compare_ensembles_reference_must_differ_from_the_variants(tmp_path: Path) -> None:

@@ -117,6 +117,66 @@ def test_fast_mode_reports_its_phases() -> None:
     assert s["mode"] == "fast"
 
 
+def _rigid_motion_energy(frags: list[ph.Agglomerate]) -> float:
+    """Kinetic energy of the fragments' internal motion that freezing removes: the total in
+    the CoM frames minus that of rigid rotation, (1/2) L . I^-1 L (physics.md section 6)."""
+    e = 0.0
+    for f in frags:
+        s, v, w = f.positions, f.velocities, f.angular_velocities
+        L = np.cross(s, v).sum(0) + 0.1 * w.sum(0)
+        inertia = (np.sum(s * s) + 0.1 * len(s)) * np.eye(3) - s.T @ s
+        e += 0.5 * np.sum(v * v) + 0.05 * np.sum(w * w) - 0.5 * L @ np.linalg.solve(inertia, L)
+    return e
+
+
+def test_fast_mode_moves_settled_fragments_rigidly_after_t_r() -> None:
+    """After t_r (two dimers bounced: quiescent, receding, unbound) fast mode freezes the
+    fragments once every gap exceeds the switch gap, not only beyond freeze_gap_factor x
+    switch_gap (fast_rigid_after_recede).  The outcome and t_r are those of the resolved
+    departure; with exact pairwise Coulomb sums the rigid phase conserves the energy of
+    rigid motion at the freeze (section 6) and the momentum."""
+    exact = dict(multipole_distance_factor=1e3)  # no switch to multipoles: one potential
+
+    def bounce(**kw: object) -> ph.CollisionResult:
+        return ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(0),
+                          mode="fast", **kw)  # type: ignore[arg-type]  # fmt: skip
+
+    new = bounce(params=ph.ContactParams(**exact))
+    old = bounce(params=ph.ContactParams(fast_rigid_after_recede=False, **exact))
+    s, s_old = new.stats, old.stats
+    assert sorted(f.size for f in new.fragments) == sorted(f.size for f in old.fragments) == [2, 2]
+    assert s["recede_time"] == s_old["recede_time"]
+    assert s["simulated_time"] == pytest.approx(s_old["simulated_time"], rel=1e-12)
+    assert s["resolved_steps"] < 0.9 * s_old["resolved_steps"]
+    assert s["n_freeze"] == s_old["n_freeze"] == 2 and s["n_unfreeze"] == 1  # never back
+    # the state at the freeze: the run stopped at the step that froze it
+    at = bounce(params=ph.ContactParams(**exact), max_steps=s["resolved_steps"])
+    assert at.stats["capped"] == 2 and at.stats["simulated_time"] >= s["recede_time"]
+    a, b = at.fragments
+    centres = [f.positions + f.position for f in (a, b)]
+    gap = np.linalg.norm(centres[0][:, None] - centres[1][None], axis=2).min() - 1.0
+    p = ph.ContactParams()
+    assert p.switch_gap < gap < p.freeze_gap_factor * p.switch_gap
+    e_rigid = at.stats["energy_final"] - _rigid_motion_energy(at.fragments)
+    assert abs(s["energy_final"] - e_rigid) < 1e-10 * abs(e_rigid)
+    assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
+    # what the resolved departure from 2 to 3 d adds: a tiny exchange with the vibrations
+    assert abs(s_old["energy_final"] - e_rigid) < 1e-5 * abs(e_rigid)
+
+
+@pytest.mark.parametrize("other", [dict(end_rule="receding"), dict(fast_paper_thaw=True)])
+def test_rigid_after_recede_needs_unbound_fragments_and_the_switch_gap(other: dict) -> None:
+    """The paper's literal end rule finds t_r while a pair may still be bound, and the
+    paper's thaw window is soft far beyond the switch gap: neither uses the rule."""
+    runs = [ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(0),
+                       mode="fast", params=ph.ContactParams(fast_rigid_after_recede=f, **other))
+            for f in (False, True)]  # fmt: skip
+    assert runs[0].stats["resolved_steps"] == runs[1].stats["resolved_steps"]
+    for fa, fb in zip(runs[0].fragments, runs[1].fragments, strict=True):
+        assert np.array_equal(fa.positions, fb.positions)
+        assert np.array_equal(fa.velocities, fb.velocities)
+
+
 def test_paper_thaw_window_hands_over_at_the_freezing_distance() -> None:
     """With fast_paper_thaw the agglomerates are soft inside 3 x the larger extent,
     as with the paper's freezing, so for extended agglomerates the rigid approach ends

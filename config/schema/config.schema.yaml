@@ -214,6 +214,8 @@ properties:
                                       description: "Rigid bodies beyond this x larger extent use multipoles [1]."}
           fast_paper_thaw: {type: boolean, default: false,
                             description: "Fast mode - also soft within the freezing distance (the paper's window); default - soft only inside the switch gap."}
+          fast_rigid_after_recede: {type: boolean, default: true,
+                                    description: "Fast mode - after t_r (fragments quiescent, receding, unbound) rigid bodies beyond the switch gap, soft again below switch_gap / freeze_gap_factor; false - rigid again only beyond freeze_gap_factor x switch_gap. No effect with fast_paper_thaw or end_rule receding."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
           freeze_distance_factor: {type: number, minimum: 1, default: 3.0,
