@@ -1,7 +1,7 @@
 # Default laptop run (`make reproduce` or `snakemake --cores 2`): all three charges of the
-# paper, 14 populations of 50 dimers each, evolved to 40 yr with the fast collision mode
+# paper, 14 populations of 50 dimers each, evolved to 50 yr with the fast collision mode
 # (its populations cannot be told from the paper's method's, README "Collision modes"; set
-# `collision_mode: paper` for the paper's method itself): about 18 minutes on 2 cores
+# `collision_mode: paper` for the paper's method itself): about 23 minutes on 2 cores
 # (measured; see the README).  It shows the growth of the mean size and of the size
 # distribution, the collision statistics, the outcome maps, the structure of the grown
 # agglomerates and the whole analysis chain; it is too short and too small to reach the
@@ -14,8 +14,8 @@ kmc:
   charges: [0.9, 1.0, 1.1]
   populations: 14
   n_dimers: 50             # N_A,init
-  t_end_yr: 40.0           # [yr], 1 yr = 1.33e10 tau
-  output_times_yr: 80      # every 0.5 yr
+  t_end_yr: 50.0           # [yr], 1 yr = 1.33e10 tau
+  output_times_yr: 100     # every 0.5 yr
   relative_velocity: oc07_intermediate
   backend: dem
   collision_mode: fast     # populations equivalent to `paper` (README "Collision modes")
@@ -24,7 +24,7 @@ kmc:
 analysis:
   seed: 2025
   bootstrap: 1000          # resamples over populations
-  mean_size_times: 400     # <M>(t) every 0.1 yr
+  mean_size_times: 500     # <M>(t) every 0.1 yr
   paper_comparison:
     t_early_yr: 5.0        # [yr] window of the early slope
   outcomes:                # outcome maps and kernel tables, bins [lo, hi)
