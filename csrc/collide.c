@@ -357,7 +357,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
                 out->capped = 1;
                 break;
             }
-            out->n_unfreeze++; /* a gap closed below switch_gap: back to the resolved DEM */
+            out->n_unfreeze++; /* a gap closed to thaw_gap: back to the resolved DEM */
             t_quiet_all = -1.0;
             if (entered == 2) settled_rigid = 0;
         }

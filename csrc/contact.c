@@ -182,8 +182,9 @@ static void contacts_kernel(const hyb_params *p, int nc, double *restrict b, int
 
 /* Contacts per chunk: the chunk's blocks (N_BLOCKS x HYB_CHUNK doubles, 11 kB) stay in the
  * L1 cache between the gather, the kernel and the sums, and live on the stack, so that the
- * gather addresses them from one base register.  At 250 particles this takes a third off
- * the step against one pass over all pairs (README "Cost of a whole population"). */
+ * gather addresses them from one base register.  One pass over all pairs with blocks of
+ * 8 n + 16 doubles ran 1.8x slower where that stride was a multiple of 4 KiB (n = 254): its
+ * 19 streams fell into the same L1 sets (README "Cost of a whole population"). */
 enum { HYB_CHUNK = 32 };
 
 void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj, int n,

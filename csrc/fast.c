@@ -279,8 +279,8 @@ int hyb_bodies_run(hyb_bodies *rb, const hyb_params *p, hyb_bodies_ctl *ctl, dou
     for (;;) {
         double gap, vclose;
         gaps(rb, p->switch_gap, &gap, &vclose);
-        /* hand over a little before the switch gap: the step limit below approaches it
-         * geometrically and would never reach it */
+        /* hand over a little before the thaw gap (the switch gap, or less after t_r): the
+         * step limit below approaches it geometrically and would never reach it */
         if (gap < 1.05 * ctl->thaw_gap) {
             reason = HYB_PHASE_GAP;
             break;
