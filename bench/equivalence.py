@@ -51,7 +51,8 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
     p = ph.ContactParams()
-    paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0}  # the paper's midpoint step
+    # the paper's midpoint step, and the resolved departure after t_r down to the refreeze gap
+    paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
     modes = {
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
@@ -64,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
         "fast_gap": ("fast", ph.ContactParams(fast_paper_thaw=False, dt_normal_speed=False,
                                               **paper_step)),  # fmt: skip
         "fast_gap_normal_dt": ("fast", ph.ContactParams(**paper_step)),
-        # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting)
+        # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting,
+        # rigid after t_r beyond the switch gap)
         "fast_default": ("fast", p),
     }
 
