@@ -73,6 +73,8 @@ from pyhybrid.workflow import charge_labels
 _DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
 _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
          "steps_per_contact": 100.0, "fast_rigid_after_recede": False}  # fmt: skip
+_NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
+         "fast_coulomb_every": 4}  # fmt: skip
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -82,12 +84,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_dt2": ("fast", {**_NC50, "fast_coulomb_every": 0}),
     "fast_split2": ("fast", {**_NC50, "fast_coulomb_every": 2}),
     "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
-    "fast_split4_nc25": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                                  "fast_dt_factor": 2.0, "fast_coulomb_every": 4,
-                                  "fast_rigid_after_recede": False}),  # fmt: skip
-    "fast_rigid_tr": ("fast", {"fast_paper_thaw": False, "dt_normal_speed": True,
-                               "fast_dt_factor": 2.0, "fast_coulomb_every": 4,
-                               "fast_rigid_after_recede": True}),  # fmt: skip
+    "fast_split4_nc25": ("fast", {**_NC25, "fast_rigid_after_recede": False}),
+    "fast_rigid_tr": ("fast", {**_NC25, "fast_rigid_after_recede": True}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

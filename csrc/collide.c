@@ -208,7 +208,8 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* fast mode: may the current fragments, all quiescent, move as rigid bodies?  1: far
+/* fast mode (physics.md sections 6-7, README "Collision modes"): may the current fragments,
+ * all quiescent, move as rigid bodies?  1: far
  * apart, every gap beyond freeze_gap_factor x switch_gap, handing back to the resolved DEM
  * below the switch gap (*thaw_gap).  2: after t_r with fast_rigid_after_recede (the
  * outcome settled: every fragment quiescent, receding and unbound), every gap beyond the

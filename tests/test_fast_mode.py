@@ -117,15 +117,15 @@ def test_fast_mode_reports_its_phases() -> None:
     assert s["mode"] == "fast"
 
 
-def _rigid_motion_energy(frags: list[ph.Agglomerate]) -> float:
-    """Kinetic energy of the fragments' internal motion that freezing removes: the total in
-    the CoM frames minus that of rigid rotation, (1/2) L . I^-1 L (physics.md section 6)."""
+def _internal_kinetic_energy(frags: list[ph.Agglomerate]) -> float:
+    """Kinetic energy of the fragments' internal motion, which freezing removes: the total in
+    the CoM frames minus that of rigid rotation, (1/2) L . I^-1 L (physics.md section 6;
+    particles of mass 1 and moment of inertia 1/10)."""
     e = 0.0
     for f in frags:
         s, v, w = f.positions, f.velocities, f.angular_velocities
         L = np.cross(s, v).sum(0) + 0.1 * w.sum(0)
-        inertia = (np.sum(s * s) + 0.1 * len(s)) * np.eye(3) - s.T @ s
-        e += 0.5 * np.sum(v * v) + 0.05 * np.sum(w * w) - 0.5 * L @ np.linalg.solve(inertia, L)
+        e += 0.5 * np.sum(v * v) + 0.05 * np.sum(w * w) - 0.5 * L @ np.linalg.solve(f.inertia, L)
     return e
 
 
@@ -157,7 +157,7 @@ def test_fast_mode_moves_settled_fragments_rigidly_after_t_r() -> None:
     gap = np.linalg.norm(centres[0][:, None] - centres[1][None], axis=2).min() - 1.0
     p = ph.ContactParams()
     assert p.switch_gap < gap < p.freeze_gap_factor * p.switch_gap
-    e_rigid = at.stats["energy_final"] - _rigid_motion_energy(at.fragments)
+    e_rigid = at.stats["energy_final"] - _internal_kinetic_energy(at.fragments)
     assert abs(s["energy_final"] - e_rigid) < 1e-10 * abs(e_rigid)
     assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
     # what the resolved departure from 2 to 3 d adds: a tiny exchange with the vibrations
