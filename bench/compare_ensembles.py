@@ -61,10 +61,12 @@ from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_rigid_tr`` is fast mode with its defaults (the KMC default: switch gap,
-#: normal-speed step rule, both step bounds x fast_dt_factor 2, Coulomb impulses every 4
-#: steps, rigid fragments after t_r); ``fast_split4_nc25`` the default before it (resolved
-#: after t_r down to the refreeze gap, as every older variant); ``fast_split2`` the one
+#: ``fast_slider2`` is fast mode with its defaults (the KMC default: switch gap,
+#: normal-speed step rule, every step bound x fast_dt_factor 2, the sliders' included,
+#: Coulomb impulses every 4 steps, rigid fragments after t_r); ``fast_rigid_tr`` the default
+#: before it (the sliders' bound not scaled: largest step 1.67e-3 tau, as every older
+#: variant); ``fast_split4_nc25`` the one before that (resolved after t_r down to the
+#: refreeze gap, as every older variant); ``fast_split2`` the one
 #: before that (every 2 steps, impacts at n_c = 50: steps_per_contact 100 /
 #: fast_dt_factor 2), ``fast_dt2`` the one before that (Coulomb
 #: inside every step), ``fast_gap_normal_dt`` the one before that (largest step dt_max),
@@ -72,9 +74,10 @@ from pyhybrid.workflow import charge_labels
 #: rule (the first default).
 _DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
 _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
-         "steps_per_contact": 100.0, "fast_rigid_after_recede": False}  # fmt: skip
+         "steps_per_contact": 100.0, "fast_rigid_after_recede": False,
+         "slider_dt_fraction": 0.25}  # fmt: skip
 _NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
-         "fast_coulomb_every": 4}  # fmt: skip
+         "fast_coulomb_every": 4, "slider_dt_fraction": 0.25}  # fmt: skip
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -86,6 +89,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
     "fast_split4_nc25": ("fast", {**_NC25, "fast_rigid_after_recede": False}),
     "fast_rigid_tr": ("fast", {**_NC25, "fast_rigid_after_recede": True}),
+    "fast_slider2": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

@@ -31,7 +31,7 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
 #pragma omp simd
             for (int l = 0; l < HYB_LANES; l++) {
                 double sx, sy, sz;
-                hyb_coulomb_pair(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
+                hyb_coulomb_pair_lane(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
                 ax[l] += sx;
                 ay[l] += sy;
                 az[l] += sz;

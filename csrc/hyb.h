@@ -42,6 +42,8 @@ typedef struct {
     double rolling_radius;           /* R_r, default R_eff = 1/4 */
     double torsion_length;           /* l_s in the torsion Coulomb limit, default d = 1 */
     double dt_max;                   /* largest DEM step (section 5) */
+    double slider_dt_fraction;       /* and dt x (fastest rate of the sliders' ODEs) <= this:
+                                        the midpoint step is stable below 2 (params.c) */
     double steps_per_contact;        /* n_c: dt = t_c(g_max) / n_c */
     double tc_coeff, tc_exponent;    /* contact-time law t_c = coeff * g^exponent (section 2) */
     double d_init_factor;            /* d_init / max extent of the larger agglomerate (section 7) */

@@ -88,6 +88,26 @@ void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj
 /* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);
 
+/* 1 / sqrt(r2) for a normal r2 > 0, to within 4.3e-16 relative (2 ulp; 1 / sqrt rounds
+ * twice, to 1 ulp): the bit-level initial guess 0x5fe6eb50c7b537a9 - bits / 2 (3.4 %)
+ * and four Newton steps y (3/2 - r2 y^2 / 2), each squaring the error.  Only multiplies
+ * and subtractions, no divider: 2.3-2.9x faster per pair than sqrt and a division in the
+ * vectorised Coulomb loop (coulomb.c), with the same bits in every instruction-set clone
+ * (no FMA, -ffp-contract=off).  r2 = 0 gives a finite y, and a zero force along dx = 0. */
+static inline double hyb_rsqrt(double r2) {
+    unsigned long long bits;
+    __builtin_memcpy(&bits, &r2, sizeof bits);
+    bits = 0x5fe6eb50c7b537a9ULL - (bits >> 1);
+    double y;
+    __builtin_memcpy(&y, &bits, sizeof y);
+    const double h = 0.5 * r2;
+    y = y * (1.5 - h * y * y);
+    y = y * (1.5 - h * y * y);
+    y = y * (1.5 - h * y * y);
+    y = y * (1.5 - h * y * y);
+    return y;
+}
+
 /* Coulomb force on a charge qi at (xi, yi, zi) from qj at (xj, yj, zj) (section 0: q_i q_j
  * r_ij / |r_ij|^3): one pair of the all-pairs loop (coulomb.c) and of the near pairs of fast
  * mode's splitting (integrate.c). */
@@ -96,6 +116,20 @@ static inline void hyb_coulomb_pair(double xi, double yi, double zi, double qi, 
                                     double *sz) {
     double dx = xi - xj, dy = yi - yj, dz = zi - zj;
     double ir = 1.0 / __builtin_sqrt(dx * dx + dy * dy + dz * dz);
+    double s = qi * qj * ir * ir * ir;
+    *sx = s * dx;
+    *sy = s * dy;
+    *sz = s * dz;
+}
+
+/* hyb_coulomb_pair with hyb_rsqrt: for the vectorised lanes of the all-pairs loop, where it
+ * is faster; a lone pair (the near pairs, a row's remainder) waits on its four Newton steps
+ * and is faster with the divider. */
+static inline void hyb_coulomb_pair_lane(double xi, double yi, double zi, double qi, double xj,
+                                         double yj, double zj, double qj, double *sx,
+                                         double *sy, double *sz) {
+    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
+    double ir = hyb_rsqrt(dx * dx + dy * dy + dz * dz);
     double s = qi * qj * ir * ir * ir;
     *sx = s * dx;
     *sy = s * dy;

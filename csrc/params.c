@@ -24,6 +24,7 @@ void hyb_params_default(hyb_params *p) {
     p->rolling_radius = HYB_R_EFF; /* section 3 Choice: R_r = R_eff */
     p->torsion_length = 1.0;       /* section 3 Choice: l_s = d */
     p->dt_max = 1e-3;
+    p->slider_dt_fraction = 0.5;
     p->steps_per_contact = 50.0;   /* section 5 Choice: n_c = 50 */
     p->tc_coeff = 0.0179;          /* section 2: t_c ~= 0.0179 g^-0.192 */
     p->tc_exponent = -0.192;
@@ -79,6 +80,8 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
     CHECK(isfinite(p->torsion_length) && p->torsion_length >= 0, "torsion_length",
           p->torsion_length);
     CHECK(isfinite(p->dt_max) && p->dt_max > 0, "dt_max", p->dt_max);
+    CHECK(p->slider_dt_fraction > 0 && p->slider_dt_fraction < 2, "slider_dt_fraction",
+          p->slider_dt_fraction);
     CHECK(isfinite(p->steps_per_contact) && p->steps_per_contact >= 1, "steps_per_contact",
           p->steps_per_contact);
     CHECK(isfinite(p->tc_coeff) && p->tc_coeff > 0, "tc_coeff", p->tc_coeff);
@@ -121,15 +124,16 @@ double hyb_dt_limit(const hyb_params *p) {
     /* The sliders are ODEs of the midpoint step (section 3).  In slip a spring relaxes at the
      * rate k_X / gamma_X, and a dashpot damps the relative motion at gamma_X / m_X (m_t =
      * (2/7) m_eff = 1/7; rolling and torsion on I_eff = 0.05, rolling with lever R_r^2);
-     * explicit midpoint is stable for rate x dt < 2.  Keep a factor 4 below that: with
-     * Table 1 the bound is 1.7e-3 tau, inactive below dt_max = 1e-3. */
+     * explicit midpoint is stable for rate x dt < 2.  Keep rate x dt <= slider_dt_fraction,
+     * by default 0.5, a factor 4 below that: with Table 1 the bound is 1.7e-3 tau (the
+     * rolling dashpot), inactive below dt_max = 1e-3. */
     const double i_eff = 0.05, rr2 = p->rolling_radius * p->rolling_radius;
     const double rates[6] = {p->k_t / p->gamma_t, p->k_r / p->gamma_r, p->k_s / p->gamma_s,
                              7.0 * p->gamma_t,    p->gamma_r * rr2 / i_eff,
                              p->gamma_s / i_eff};
     double dt = p->dt_max;
     for (int k = 0; k < 6; k++)
-        if (rates[k] > 0.0 && isfinite(rates[k])) dt = fmin(dt, 0.5 / rates[k]);
+        if (rates[k] > 0.0 && isfinite(rates[k])) dt = fmin(dt, p->slider_dt_fraction / rates[k]);
     return dt;
 }
 

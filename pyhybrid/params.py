@@ -27,7 +27,8 @@ END_RULES = {"receding": 0, "unbound": 1, "settled": 2}
 
 #: fields that must be strictly positive (the others only non-negative), and lower bounds
 _POSITIVE = frozenset(
-    "k_n k_t gamma_t k_r gamma_r k_s gamma_s rolling_radius dt_max contact_time_coeff "
+    "k_n k_t gamma_t k_r gamma_r k_s gamma_s rolling_radius dt_max slider_dt_fraction "
+    "contact_time_coeff "
     "t_cap_factor temperature max_initial_overlap switch_gap ode_eps_rel ode_eps_abs".split()
 )
 _LOWER = {
@@ -56,13 +57,18 @@ class ContactParams:
     rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
-    fast_dt_factor : fast mode: both bounds of the step rule (section 5) are multiplied by
-        it, dt = min(t_c(g_max) / (n_c / fast_dt_factor), fast_dt_factor * dt_max), within
-        the sliders' stability bound (1.7e-3 tau with Table 1, which caps the default 2
-        times dt_max).  >= 1; paper mode always uses n_c and dt_max.  With the default 2
-        every contact oscillation of Table 1 (periods 0.041-0.083 tau) still gets at least
-        24 steps per period and every impact 25 steps per contact time (README "Collision
-        modes").
+    slider_dt_fraction : and dt <= slider_dt_fraction / (fastest rate of the sliders' ODEs,
+        the rolling dashpot's gamma_r R_r^2 / I_eff = 300 / tau with Table 1): the explicit
+        midpoint step is stable below 2, and the default 0.5 keeps a factor 4 from that
+        (1.67e-3 tau with Table 1, inactive below dt_max).  Fast mode multiplies it by
+        fast_dt_factor, whose product must stay below 2.
+    fast_dt_factor : fast mode: every bound of the step rule (section 5) is multiplied by
+        it, dt = min(t_c(g_max) / (n_c / fast_dt_factor), fast_dt_factor * dt_max,
+        fast_dt_factor * slider_dt_fraction / rate).  >= 1, and < 2 / slider_dt_fraction
+        (the sliders' stability); paper mode always uses n_c, dt_max and
+        slider_dt_fraction.  With the default 2 every contact oscillation of Table 1
+        (periods 0.041-0.083 tau) still gets at least 20 steps per period and every impact
+        25 steps per contact time (README "Collision modes").
     fast_coulomb_every : fast mode: the Coulomb forces between particles that are not near
         each other (near: in the Verlet list, closer than 1.2 d at its last rebuild) are
         summed once every fast_coulomb_every DEM steps and act as impulses at the ends of
@@ -139,6 +145,7 @@ class ContactParams:
     rolling_radius: float = 0.25
     torsion_length: float = 1.0
     dt_max: float = 1e-3
+    slider_dt_fraction: float = 0.5
     fast_dt_factor: float = 2.0
     fast_coulomb_every: int = 4
     steps_per_contact: float = 50.0
@@ -193,6 +200,12 @@ class ContactParams:
                 f"ContactParams.steps_per_contact / fast_dt_factor (fast mode's n_c) must be "
                 f">= 1, got {self.steps_per_contact} / {self.fast_dt_factor}"
             )
+        if self.slider_dt_fraction * self.fast_dt_factor >= 2.0:
+            raise ValueError(
+                f"ContactParams.slider_dt_fraction x fast_dt_factor (fast mode's bound on dt x "
+                f"the sliders' fastest rate) must be < 2, the midpoint step's stability limit, "
+                f"got {self.slider_dt_fraction} x {self.fast_dt_factor}"
+            )
         if self.max_initial_overlap >= 0.5:
             raise ValueError(
                 f"ContactParams.max_initial_overlap must be < 0.5, got {self.max_initial_overlap}"
@@ -201,8 +214,9 @@ class ContactParams:
     def resolved(self, mode: str) -> ContactParams:
         """These parameters with the mode defaults filled in: ``dt_normal_speed`` None
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
-        mode ``dt_max`` becomes ``fast_dt_factor * dt_max`` and ``steps_per_contact``
-        becomes ``steps_per_contact / fast_dt_factor`` (and the factor 1); in paper
+        mode ``dt_max`` and ``slider_dt_fraction`` become ``fast_dt_factor`` times theirs and
+        ``steps_per_contact`` becomes ``steps_per_contact / fast_dt_factor`` (and the factor
+        1); in paper
         mode ``fast_coulomb_every`` becomes 0.
 
         Raises
@@ -216,6 +230,7 @@ class ContactParams:
             out = replace(out, dt_normal_speed=mode == "fast")
         if mode == "fast" and self.fast_dt_factor != 1.0:
             out = replace(out, dt_max=self.fast_dt_factor * self.dt_max,
+                          slider_dt_fraction=self.fast_dt_factor * self.slider_dt_fraction,
                           steps_per_contact=self.steps_per_contact / self.fast_dt_factor,
                           fast_dt_factor=1.0)  # fmt: skip
         if mode == "paper":

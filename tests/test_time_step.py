@@ -116,10 +116,19 @@ def test_slip_relaxation_is_stable_below_two_gamma_over_k(factor: float) -> None
     assert (err < 1e-9) == (factor < 1.0)
 
 
-def rolling_slider_bound(p: ph.ContactParams) -> float:
-    """The sliders' step bound with Table 1, 0.5 / (rolling dashpot rate gamma_r R_r^2 /
-    I_eff), I_eff = 0.05 (test_stiff_sliders_get_a_stable_step): 1.67e-3 tau."""
-    return 0.5 / (p.gamma_r * p.rolling_radius**2 / 0.05)
+def rolling_slider_bound(p: ph.ContactParams, fraction: float = 0.5) -> float:
+    """The sliders' step bound with Table 1, fraction / (rolling dashpot rate gamma_r R_r^2 /
+    I_eff), I_eff = 0.05 (test_stiff_sliders_get_a_stable_step): 1.67e-3 tau at 0.5."""
+    return fraction / (p.gamma_r * p.rolling_radius**2 / 0.05)
+
+
+def largest_step(mode: str, **params: object) -> float:
+    """Largest step of a sticking monomer pair (the approach without candidate pairs runs at
+    the largest step the rule allows)."""
+    a, b = ph.monomer(1.0, +1), ph.monomer(1.0, -1)
+    res = ph.collide(a, b, 0.3, params=ph.ContactParams(**params), mode=mode, trace_every=1)
+    assert len(res.fragments) == 1  # they stick
+    return float(res.trace.dt.iloc[1:].max())
 
 
 def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
@@ -130,27 +139,45 @@ def test_fast_mode_steps_up_to_fast_dt_factor_times_dt_max() -> None:
     assert p.resolved("fast").dt_max == 2.0 * p.dt_max
     assert p.resolved("paper").dt_max == p.dt_max
     assert p.resolved("fast").resolved("fast") == p.resolved("fast")  # applied once
-    a, b = ph.monomer(1.0, +1), ph.monomer(1.0, -1)
-    largest = {}
-    for mode, factor in (("paper", 2.0), ("fast", 2.0), ("fast", 1.0), ("fast", 1.5)):
-        res = ph.collide(a, b, 0.3, params=ph.ContactParams(fast_dt_factor=factor), mode=mode,
-                         trace_every=1)  # fmt: skip
-        assert len(res.fragments) == 1  # they stick
-        largest[mode, factor] = res.trace.dt.iloc[1:].max()
-    # the approach without candidate pairs runs at the largest step
-    assert largest["paper", 2.0] == p.dt_max
-    assert largest["fast", 1.0] == p.dt_max
-    assert largest["fast", 1.5] == 1.5 * p.dt_max
-    # at 2: capped by the sliders' stability bound
-    bound = rolling_slider_bound(p)
-    assert bound < 2.0 * p.dt_max
-    assert largest["fast", 2.0] == bound
+    assert largest_step("paper", fast_dt_factor=2.0) == p.dt_max
+    assert largest_step("fast", fast_dt_factor=1.0) == p.dt_max
+    assert largest_step("fast", fast_dt_factor=1.5) == 1.5 * p.dt_max
+    # at 2 the sliders' bound scales too (2 x 1.67e-3 tau): dt_max x 2 is in charge
+    assert rolling_slider_bound(p) < 2.0 * p.dt_max < 2.0 * rolling_slider_bound(p)
+    assert largest_step("fast") == 2.0 * p.dt_max
     with pytest.raises(ValueError, match="fast_dt_factor"):
         ph.ContactParams(fast_dt_factor=0.5)
     with pytest.raises(ValueError, match="fast mode's n_c"):
         ph.ContactParams(steps_per_contact=1.5)  # n_c / fast_dt_factor = 0.75 < 1
     with pytest.raises(ValueError, match="mode must be"):
         p.resolved("fsat")
+
+
+def test_the_sliders_bound_caps_dt_max_and_scales_with_fast_dt_factor() -> None:
+    """dt x (fastest slider rate) <= slider_dt_fraction (0.5 by default, a factor 4 inside
+    the midpoint step's stability limit 2, test_slip_relaxation_is_stable_below_two_gamma_
+    over_k); fast mode multiplies it by fast_dt_factor like the other bounds; products of 2
+    and more are rejected by the Python parameters and by the core."""
+    from pyhybrid._hybcore import ffi, lib
+
+    from pyhybrid import core
+
+    p = ph.ContactParams(dt_max=4e-3)
+    assert largest_step("paper", dt_max=4e-3) == pytest.approx(rolling_slider_bound(p), rel=1e-12)
+    assert largest_step("paper", dt_max=4e-3, slider_dt_fraction=0.25) == pytest.approx(
+        rolling_slider_bound(p, 0.25), rel=1e-12)  # fmt: skip
+    assert largest_step("fast", dt_max=4e-3, fast_dt_factor=1.5) == pytest.approx(
+        rolling_slider_bound(p, 1.5 * 0.5), rel=1e-12)  # fmt: skip
+    with pytest.raises(ValueError, match="slider_dt_fraction x fast_dt_factor.* 0.8 x 2.5"):
+        ph.ContactParams(slider_dt_fraction=0.8, fast_dt_factor=2.5)
+    with pytest.raises(ValueError, match="slider_dt_fraction must be positive"):
+        ph.ContactParams(slider_dt_fraction=0.0)
+    msg = ffi.new("char[]", 256)
+    for bad in (2.0, 0.0, float("nan")):
+        s = core.params_struct(ph.ContactParams())
+        s.slider_dt_fraction = bad
+        assert lib.hyb_params_check(s, msg) == lib.HYB_ERR_INPUT
+        assert "slider_dt_fraction" in ffi.string(msg).decode()
 
 
 @pytest.mark.parametrize("g", [0.1, 1.0, 10.0])
@@ -168,6 +195,6 @@ def test_fast_mode_resolves_impacts_with_n_c_over_fast_dt_factor_steps(g: float)
     dt_paper, dt_fast = (runs[m].stats["dt_min"] for m in ("paper", "fast"))
     t_c = p.contact_time_coeff * g**-p.contact_time_exponent
     assert dt_paper == pytest.approx(min(t_c / 50, p.dt_max), rel=1e-12)
-    assert dt_fast == pytest.approx(min(t_c / 25, rolling_slider_bound(p)), rel=1e-12)
+    assert dt_fast == pytest.approx(min(t_c / 25, 2.0 * p.dt_max), rel=1e-12)
     e = restitution(runs["fast"], g)
     assert e == pytest.approx(pade_restitution(g), rel=0.01)

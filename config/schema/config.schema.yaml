@@ -173,8 +173,10 @@ properties:
                            description: "Length l_s of the torsion limit mu_s F_n l_s [d]."}
           dt_max: {type: number, exclusiveMinimum: 0, default: 0.001,
                    description: "Largest DEM step [tau]."}
+          slider_dt_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2, default: 0.5,
+                               description: "dt x the fastest rate of the sliders' ODEs (the rolling dashpot) stays below this; the midpoint step is stable below 2 [1]."}
           fast_dt_factor: {type: number, minimum: 1, default: 2.0,
-                           description: "Fast mode - both bounds of the step rule times this, dt = min(t_c / (n_c / fast_dt_factor), fast_dt_factor x dt_max) [1]; paper mode always n_c and dt_max."}
+                           description: "Fast mode - every bound of the step rule times this, dt = min(t_c / (n_c / fast_dt_factor), fast_dt_factor x dt_max, fast_dt_factor x slider_dt_fraction / rate) [1]; slider_dt_fraction x fast_dt_factor < 2; paper mode always n_c, dt_max and slider_dt_fraction."}
           fast_coulomb_every: {type: integer, minimum: 0, default: 4,
                                description: "Fast mode - Coulomb forces evaluated once every this many DEM steps and applied as impulses at their ends (Strang splitting) [steps]; 0 - inside every midpoint step; paper mode always 0."}
           steps_per_contact: {type: number, minimum: 1, default: 50.0,
