@@ -187,6 +187,25 @@ def test_coulomb_force_is_the_pairwise_inverse_square_law() -> None:
     assert e == pytest.approx(np.sum(np.triu(q[:, None] * q[None, :] / r, 1)), rel=1e-13)
 
 
+def test_coulomb_force_keeps_double_precision_over_twelve_decades_of_distance() -> None:
+    """The all-pairs loop's vector lanes take 1/|r| from a bit-level guess and four Newton
+    steps instead of sqrt and a division (csrc/internal.h): every pair force stays within a
+    few ulp of the inverse-square law at separations from 1e-3 to 1e9 d, on every row
+    length (lanes and remainders), against numpy's correctly rounded sqrt."""
+    rng = np.random.default_rng(5)
+    n = 41
+    pos = rng.normal(size=(n, 3))
+    pos *= (10.0 ** rng.uniform(-3, 9, n) / np.linalg.norm(pos, axis=1))[:, None]
+    q = rng.choice([-1.0, 0.7, 1.3], n)
+    F, _, _ = core.forces(ph.ContactParams(), core.State.make(pos, np.zeros((n, 3)),
+                                                             np.zeros((n, 3)), q))  # fmt: skip
+    d = pos[:, None, :] - pos[None, :, :]
+    r = np.linalg.norm(d, axis=2) + np.eye(n)
+    pair = (q[:, None] * q[None, :] / r**3)[:, :, None] * d
+    scale = np.sum(np.abs(pair), axis=1)  # no cancellation can hide an error below this
+    assert np.all(np.abs(F - pair.sum(axis=1)) <= 4e-15 * scale)
+
+
 # -- the discriminating test of section 3: constant F_n, gamma |v| > mu F_n initially ------
 
 
