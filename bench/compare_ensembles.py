@@ -90,6 +90,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split4_nc25": ("fast", {**_NC25, "fast_rigid_after_recede": False}),
     "fast_rigid_tr": ("fast", {**_NC25, "fast_rigid_after_recede": True}),
     "fast_slider2": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}),
+    "fast_split8": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
+                             "fast_coulomb_every": 8}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

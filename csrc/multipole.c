@@ -265,6 +265,44 @@ void hyb_multipole_charges(const hyb_multipole *src, const double X[3], int n,
                    F_src, J_src);
 }
 
+/* The field of the source's charges at rj (q_i (rj - x_i) / |rj - x_i|^3 summed) in
+ * PW_LANES explicit partial sums combined in lane order, as in coulomb.c: the arithmetic is
+ * fixed by the source, so every instruction-set clone gives the same bits. */
+#define PW_LANES 8
+
+__attribute__((target_clones("avx512f", "avx2", "default")))
+static void field_at(int n_src, const double *restrict pos_src, const double *restrict q_src,
+                     const double rj[3], double f[3]) {
+    const double rx = rj[0], ry = rj[1], rz = rj[2];
+    double ax[PW_LANES] = {0}, ay[PW_LANES] = {0}, az[PW_LANES] = {0};
+    int i = 0;
+    for (; i + PW_LANES <= n_src; i += PW_LANES) {
+        const double *restrict ps = pos_src + 3 * (size_t)i, *restrict qs = q_src + i;
+#pragma omp simd
+        for (int l = 0; l < PW_LANES; l++) {
+            double dx = rx - ps[3 * l], dy = ry - ps[3 * l + 1], dz = rz - ps[3 * l + 2];
+            double ir = hyb_rsqrt(dx * dx + dy * dy + dz * dz), s = qs[l] * ir * ir * ir;
+            ax[l] += s * dx;
+            ay[l] += s * dy;
+            az[l] += s * dz;
+        }
+    }
+    for (int l = 0; i < n_src; i++, l++) { /* the remainder, lane by lane */
+        const double *xi = pos_src + 3 * (size_t)i;
+        double dx = rx - xi[0], dy = ry - xi[1], dz = rz - xi[2];
+        double ir = 1.0 / sqrt(dx * dx + dy * dy + dz * dz), s = q_src[i] * ir * ir * ir;
+        ax[l] += s * dx;
+        ay[l] += s * dy;
+        az[l] += s * dz;
+    }
+    f[0] = f[1] = f[2] = 0.0;
+    for (int l = 0; l < PW_LANES; l++) {
+        f[0] += ax[l];
+        f[1] += ay[l];
+        f[2] += az[l];
+    }
+}
+
 void hyb_pairwise_interaction(int n_src, const double *pos_src, const double *q_src, int n_tgt,
                               const double *pos_tgt, const double *q_tgt, const double x[3],
                               double F[3], double J[3]) {
@@ -274,15 +312,8 @@ void hyb_pairwise_interaction(int n_src, const double *pos_src, const double *q_
     for (int j = 0; j < n_tgt; j++) {
         const double *yj = pos_tgt + 3 * (size_t)j;
         const double rj[3] = {x[0] + yj[0], x[1] + yj[1], x[2] + yj[2]};
-        double f[3] = {0.0, 0.0, 0.0}, yf[3];
-        for (int i = 0; i < n_src; i++) {
-            const double *xi = pos_src + 3 * (size_t)i;
-            double d[3] = {rj[0] - xi[0], rj[1] - xi[1], rj[2] - xi[2]};
-            double r2 = v3_dot(d, d), ir = 1.0 / sqrt(r2), s = q_src[i] * ir * ir * ir;
-            f[0] += s * d[0];
-            f[1] += s * d[1];
-            f[2] += s * d[2];
-        }
+        double f[3], yf[3];
+        field_at(n_src, pos_src, q_src, rj, f);
         for (int a = 0; a < 3; a++) f[a] *= q_tgt[j];
         v3_cross(yj, f, yf);
         for (int a = 0; a < 3; a++) {

@@ -164,11 +164,14 @@ def test_reaction_on_the_source_equals_the_swapped_formulas(seed) -> None:
     np.testing.assert_allclose(Js, -J - np.cross(x, F), rtol=1e-11, atol=1e-14 * np.abs(J).max())
 
 
-def test_pairwise_interaction_matches_numpy() -> None:
+@pytest.mark.parametrize("n_src", [5, 8, 21, 64])
+def test_pairwise_interaction_matches_numpy(n_src: int) -> None:
+    """The exact sum between rigid bodies; from 8 source charges on it runs in vector lanes
+    with the Newton-step 1/|r| of the all-pairs loop (csrc/internal.h)."""
     rng = np.random.default_rng(4)
     xs, qs, xt, qt = (
-        rng.normal(size=(5, 3)),
-        rng.normal(size=5),
+        rng.normal(size=(n_src, 3)),
+        rng.normal(size=n_src),
         rng.normal(size=(4, 3)),
         rng.normal(size=4),
     )
