@@ -217,3 +217,12 @@ def test_compare_ensembles_tail_m_star() -> None:
     _, twice = mod["compare_pooled_sizes"](a, c, rng)
     assert same["perm_p"] > 0.01
     assert twice["perm_p"] < 0.01 and twice["rel_m_star"] > 0.5
+
+
+def test_coulomb_kernel_quick(capsys: pytest.CaptureFixture[str]) -> None:
+    """Both loops compile with the core's flags and agree to round-off (the timing is not
+    looked at)."""
+    _run("coulomb_kernel.py", "--quick", "--sizes", "9", "40")
+    rows = [line.split("|") for line in capsys.readouterr().out.splitlines()[1:]]
+    assert [int(r[0]) for r in rows] == [9, 40]
+    assert all(float(r[4]) < 1e-14 for r in rows)
