@@ -4,9 +4,9 @@ a test; README "Cost of a whole population").
 ``csrc/coulomb.c`` sums q_i q_j r_ij / |r_ij|^3 over all pairs in vector lanes (physics.md
 section 4).  Its lanes take 1/|r| from ``hyb_rsqrt`` (``csrc/internal.h``: a bit-level guess
 and four Newton steps, multiplies only) instead of a square root and a division, which share
-one slow divider unit.  This compiles, with the core's own compile flags, the core's
-``hyb_coulomb_forces`` and a copy of its loop whose lanes call ``hyb_coulomb_pair`` (sqrt
-and division, as before), times both on the same random charges at each size (best of five
+one slow divider unit.  This compiles, with the core's own compile flags, ``coulomb.c``
+twice, as it is and with ``hyb_coulomb_pair`` (sqrt and division, as before) in its lanes
+(``-DHYB_LANE_PAIR``), times both on the same random charges at each size (best of five
 repeats, one core) and prints ns per pair, the ratio of the two measured in this run, and
 the largest relative difference of the forces (round-off: a few 1e-16).
 
@@ -35,39 +35,10 @@ DRIVER = r"""
 #include <stdlib.h>
 #include <time.h>
 #include "internal.h"
-#define L 8
-/* coulomb.c's loop with the divider in the lanes (the core before the Newton steps) */
-__attribute__((target_clones("avx512f", "avx2", "default")))
-static void divider_forces(int n, const double *restrict x, const double *restrict y,
-                           const double *restrict z, const double *restrict q,
-                           double *restrict fx, double *restrict fy, double *restrict fz) {
-    for (int i = 0; i < n - 1; i++) {
-        const double xi = x[i], yi = y[i], zi = z[i], qi = q[i];
-        double ax[L] = {0}, ay[L] = {0}, az[L] = {0};
-        int j = i + 1;
-        for (; j + L <= n; j += L) {
-            const double *restrict xj = x + j, *restrict yj = y + j, *restrict zj = z + j;
-            const double *restrict qj = q + j;
-            double *restrict gx = fx + j, *restrict gy = fy + j, *restrict gz = fz + j;
-#pragma omp simd
-            for (int l = 0; l < L; l++) {
-                double sx, sy, sz;
-                hyb_coulomb_pair(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
-                ax[l] += sx; ay[l] += sy; az[l] += sz;
-                gx[l] -= sx; gy[l] -= sy; gz[l] -= sz;
-            }
-        }
-        for (int l = 0; j < n; j++, l++) {
-            double sx, sy, sz;
-            hyb_coulomb_pair(xi, yi, zi, qi, x[j], y[j], z[j], q[j], &sx, &sy, &sz);
-            ax[l] += sx; ay[l] += sy; az[l] += sz;
-            fx[j] -= sx; fy[j] -= sy; fz[j] -= sz;
-        }
-        double sx = 0.0, sy = 0.0, sz = 0.0;
-        for (int l = 0; l < L; l++) { sx += ax[l]; sy += ay[l]; sz += az[l]; }
-        fx[i] += sx; fy[i] += sy; fz[i] += sz;
-    }
-}
+/* coulomb.c built once more with the divider in its lanes (the core before the Newton
+ * steps): -DHYB_LANE_PAIR=hyb_coulomb_pair -Dhyb_coulomb_forces=divider_forces */
+void divider_forces(int, const double *, const double *, const double *, const double *,
+                    double *, double *, double *);
 typedef void kernel(int, const double *, const double *, const double *, const double *,
                     double *, double *, double *);
 static double now(void) {
@@ -129,9 +100,13 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         src, exe = Path(tmp) / "driver.c", Path(tmp) / "driver"
         src.write_text(DRIVER)
-        cmd = [args.cc, *FLAGS, f"-I{CSRC}", str(src), str(CSRC / "coulomb.c"), "-lm", "-o",
-               str(exe)]  # fmt: skip
-        subprocess.run(cmd, check=True)
+        old = Path(tmp) / "divider.o"
+        subprocess.run([args.cc, *FLAGS, f"-I{CSRC}", "-DHYB_LANE_PAIR=hyb_coulomb_pair",
+                        "-Dhyb_coulomb_forces=divider_forces",
+                        "-Dhyb_coulomb_energy=divider_energy", "-c", str(CSRC / "coulomb.c"),
+                        "-o", str(old)], check=True)  # fmt: skip
+        subprocess.run([args.cc, *FLAGS, f"-I{CSRC}", str(src), str(CSRC / "coulomb.c"),
+                        str(old), "-lm", "-o", str(exe)], check=True)  # fmt: skip
         work = 3e6 if args.quick else 3e7
         out = subprocess.run([str(exe), str(work), *map(str, args.sizes)], check=True,
                              capture_output=True, text=True).stdout  # fmt: skip

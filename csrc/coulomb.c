@@ -14,6 +14,12 @@
  * forces while the lane loop vectorises. */
 #define HYB_LANES 8
 
+/* the pair of the lanes; bench/coulomb_kernel.py builds this file once more with the
+ * divider's hyb_coulomb_pair here, to time the two in one run */
+#ifndef HYB_LANE_PAIR
+#define HYB_LANE_PAIR hyb_coulomb_pair_lane
+#endif
+
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict y,
                         const double *restrict z, const double *restrict q,
@@ -31,7 +37,7 @@ void hyb_coulomb_forces(int n, const double *restrict x, const double *restrict 
 #pragma omp simd
             for (int l = 0; l < HYB_LANES; l++) {
                 double sx, sy, sz;
-                hyb_coulomb_pair_lane(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
+                HYB_LANE_PAIR(xi, yi, zi, qi, xj[l], yj[l], zj[l], qj[l], &sx, &sy, &sz);
                 ax[l] += sx;
                 ay[l] += sy;
                 az[l] += sz;
