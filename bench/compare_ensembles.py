@@ -64,8 +64,8 @@ from pyhybrid.workflow import charge_labels
 #: ``fast_slider2`` is fast mode with its defaults (the KMC default: switch gap,
 #: normal-speed step rule, every step bound x fast_dt_factor 2, the sliders' included,
 #: Coulomb impulses every 4 steps, rigid fragments after t_r); ``fast_split8`` the same with
-#: the impulses every 8 steps, ``fast_gap15`` that with a switch gap of 1.5 d (candidates
-#: for the next default); ``fast_rigid_tr`` the default
+#: the impulses every 8 steps, ``fast_gap15`` the default with a switch gap of 1.5 d
+#: (candidates for the next default); ``fast_rigid_tr`` the default
 #: before it (the sliders' bound not scaled: largest step 1.67e-3 tau, as every older
 #: variant); ``fast_split4_nc25`` the one before that (resolved after t_r down to the
 #: refreeze gap, as every older variant); ``fast_split2`` the one
@@ -95,7 +95,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split8": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
                              "fast_coulomb_every": 8}),
     "fast_gap15": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                            "fast_coulomb_every": 8, "switch_gap": 1.5}),
+                            "switch_gap": 1.5}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power
