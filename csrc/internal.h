@@ -85,15 +85,17 @@ void hyb_contacts_eval(const hyb_params *p, int nc, const int *ci, const int *cj
                        const double *u, const double *sp, double *dsp, double *vmid,
                        double *fnmid, double *F, double *T, double *max_overlap);
 
-/* params.c: the largest stable step of the sliders' ODEs, min(dt_max, 0.5 / fastest rate) */
+/* params.c: the largest step of the sliders' ODEs (section 5), min(dt_max,
+ * slider_dt_fraction / fastest rate) */
 double hyb_dt_limit(const hyb_params *p);
 
 /* 1 / sqrt(r2) for a normal r2 > 0, to within 4.3e-16 relative (2 ulp; 1 / sqrt rounds
  * twice, to 1 ulp): the bit-level initial guess 0x5fe6eb50c7b537a9 - bits / 2 (3.4 %)
  * and four Newton steps y (3/2 - r2 y^2 / 2), each squaring the error.  Only multiplies
- * and subtractions, no divider: 2.3-2.9x faster per pair than sqrt and a division in the
- * vectorised Coulomb loop (coulomb.c), with the same bits in every instruction-set clone
- * (no FMA, -ffp-contract=off).  r2 = 0 gives a finite y, and a zero force along dx = 0. */
+ * and subtractions, no divider: 1.1-1.3x faster per pair than sqrt and a division in the
+ * vectorised Coulomb loop (coulomb.c; bench/coulomb_kernel.py), with the same bits in every
+ * instruction-set clone (no FMA, -ffp-contract=off).  r2 = 0 gives a finite y, and a zero
+ * force along dx = 0. */
 static inline double hyb_rsqrt(double r2) {
     unsigned long long bits;
     __builtin_memcpy(&bits, &r2, sizeof bits);

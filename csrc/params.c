@@ -133,7 +133,8 @@ double hyb_dt_limit(const hyb_params *p) {
                              p->gamma_s / i_eff};
     double dt = p->dt_max;
     for (int k = 0; k < 6; k++)
-        if (rates[k] > 0.0 && isfinite(rates[k])) dt = fmin(dt, p->slider_dt_fraction / rates[k]);
+        if (rates[k] > 0.0 && isfinite(rates[k]))
+            dt = fmin(dt, p->slider_dt_fraction / rates[k]);
     return dt;
 }
 

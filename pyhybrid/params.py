@@ -216,8 +216,7 @@ class ContactParams:
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
         mode ``dt_max`` and ``slider_dt_fraction`` become ``fast_dt_factor`` times theirs and
         ``steps_per_contact`` becomes ``steps_per_contact / fast_dt_factor`` (and the factor
-        1); in paper
-        mode ``fast_coulomb_every`` becomes 0.
+        1); in paper mode ``fast_coulomb_every`` becomes 0.
 
         Raises
         ------
