@@ -110,32 +110,32 @@ static inline double hyb_rsqrt(double r2) {
     return y;
 }
 
-/* Coulomb force on a charge qi at (xi, yi, zi) from qj at (xj, yj, zj) (section 0: q_i q_j
- * r_ij / |r_ij|^3): one pair of the all-pairs loop (coulomb.c) and of the near pairs of fast
- * mode's splitting (integrate.c). */
-static inline void hyb_coulomb_pair(double xi, double yi, double zi, double qi, double xj,
-                                    double yj, double zj, double qj, double *sx, double *sy,
-                                    double *sz) {
-    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
-    double ir = 1.0 / __builtin_sqrt(dx * dx + dy * dy + dz * dz);
+/* Coulomb force on a charge qi at (xi, yi, zi) from qj at (xj, yj, zj) (physics.md
+ * sections 0 and 4: q_i q_j r_ij / |r_ij|^3), with 1/|r_ij| from sqrt and a division
+ * (lanes = 0: a lone pair, the near pairs of fast mode's splitting in integrate.c and a
+ * row's remainder in coulomb.c, which would wait on the Newton steps' latency) or from
+ * hyb_rsqrt (lanes = 1: the vectorised lanes of the all-pairs loop, where it is faster). */
+static inline void coulomb_pair(int lanes, double xi, double yi, double zi, double qi,
+                                double xj, double yj, double zj, double qj, double *sx,
+                                double *sy, double *sz) {
+    double dx = xi - xj, dy = yi - yj, dz = zi - zj, r2 = dx * dx + dy * dy + dz * dz;
+    double ir = lanes ? hyb_rsqrt(r2) : 1.0 / __builtin_sqrt(r2);
     double s = qi * qj * ir * ir * ir;
     *sx = s * dx;
     *sy = s * dy;
     *sz = s * dz;
 }
 
-/* hyb_coulomb_pair with hyb_rsqrt: for the vectorised lanes of the all-pairs loop, where it
- * is faster; a lone pair (the near pairs, a row's remainder) waits on its four Newton steps
- * and is faster with the divider. */
+static inline void hyb_coulomb_pair(double xi, double yi, double zi, double qi, double xj,
+                                    double yj, double zj, double qj, double *sx, double *sy,
+                                    double *sz) {
+    coulomb_pair(0, xi, yi, zi, qi, xj, yj, zj, qj, sx, sy, sz);
+}
+
 static inline void hyb_coulomb_pair_lane(double xi, double yi, double zi, double qi, double xj,
                                          double yj, double zj, double qj, double *sx,
                                          double *sy, double *sz) {
-    double dx = xi - xj, dy = yi - yj, dz = zi - zj;
-    double ir = hyb_rsqrt(dx * dx + dy * dy + dz * dz);
-    double s = qi * qj * ir * ir * ir;
-    *sx = s * dx;
-    *sy = s * dy;
-    *sz = s * dz;
+    coulomb_pair(1, xi, yi, zi, qi, xj, yj, zj, qj, sx, sy, sz);
 }
 
 /* coulomb.c (section 4, first bullet) */

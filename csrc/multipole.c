@@ -265,7 +265,8 @@ void hyb_multipole_charges(const hyb_multipole *src, const double X[3], int n,
                    F_src, J_src);
 }
 
-/* The field of the source's charges at rj (q_i (rj - x_i) / |rj - x_i|^3 summed) in
+/* The field of the source's charges at rj (physics.md section 4: q_i (rj - x_i) /
+ * |rj - x_i|^3 summed; 1/|r| from hyb_rsqrt in the lanes, the divider in the remainder) in
  * PW_LANES explicit partial sums combined in lane order, as in coulomb.c: the arithmetic is
  * fixed by the source, so every instruction-set clone gives the same bits. */
 #define PW_LANES 8

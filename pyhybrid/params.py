@@ -57,11 +57,11 @@ class ContactParams:
     rolling_radius : R_r in v_r = R_r (w_i - w_j) x n; Choice R_eff = 1/4 [d].
     torsion_length : l_s in the torsion limit mu_s F_n l_s; Choice d = 1 [d].
     dt_max : largest DEM step [tau] (section 5).
-    slider_dt_fraction : and dt <= slider_dt_fraction / (fastest rate of the sliders' ODEs,
-        the rolling dashpot's gamma_r R_r^2 / I_eff = 300 / tau with Table 1): the explicit
-        midpoint step is stable below 2, and the default 0.5 keeps a factor 4 from that
-        (1.67e-3 tau with Table 1, inactive below dt_max).  Fast mode multiplies it by
-        fast_dt_factor, whose product must stay below 2.
+    slider_dt_fraction : and dt <= slider_dt_fraction / (fastest rate of the sliders' ODEs
+        of sections 3 and 5, the rolling dashpot's gamma_r R_r^2 / I_eff = 300 / tau with
+        Table 1): the explicit midpoint step is stable below 2, and the default 0.5 keeps
+        a factor 4 from that (1.67e-3 tau with Table 1, inactive below dt_max).  Fast mode
+        multiplies it by fast_dt_factor, whose product must stay below 2.
     fast_dt_factor : fast mode: every bound of the step rule (section 5) is multiplied by
         it, dt = min(t_c(g_max) / (n_c / fast_dt_factor), fast_dt_factor * dt_max,
         fast_dt_factor * slider_dt_fraction / rate).  >= 1, and < 2 / slider_dt_fraction
