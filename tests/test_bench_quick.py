@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import runpy
+import subprocess
 import sys
 from pathlib import Path
 
@@ -226,3 +227,19 @@ def test_coulomb_kernel_quick(capsys: pytest.CaptureFixture[str]) -> None:
     rows = [line.split("|") for line in capsys.readouterr().out.splitlines()[1:]]
     assert [int(r[0]) for r in rows] == [9, 40]
     assert all(float(r[4]) < 1e-14 for r in rows)
+
+
+@pytest.mark.skipif(not (BENCH.parent / ".git").exists(), reason="needs the git checkout")
+def test_compare_builds_quick(capsys: pytest.CaptureFixture[str]) -> None:
+    """HEAD is exported, built and replayed beside this tree (timings not looked at).  Where
+    the core's sources are HEAD's (a clean checkout, as in CI) the two builds must compute
+    bitwise the same collisions."""
+    _run("compare_builds.py", "HEAD", "--quick", "--repeats", "1")
+    out = capsys.readouterr().out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("0 | ")]
+    assert [r[1] for r in rows] == ["base", "this tree"]
+    assert all(int(r[2]) > 0 for r in rows)  # both ran the DEM
+    same_sources = subprocess.run(["git", "-C", str(BENCH.parent), "diff", "--quiet", "HEAD",
+                                   "--", "csrc", "pyhybrid/_build.py"]).returncode == 0
+    if same_sources:
+        assert rows[0][2] == rows[1][2] and "digests: equal" in out
