@@ -35,76 +35,37 @@ int hyb_ws_reserve(hyb_ws *w, int cap) {
     return 1;
 }
 
-/* Squared distances from (xi, yi, zi) to m particles, in vector lanes. */
-__attribute__((target_clones("avx512f", "avx2", "default")))
-static void dist2_block(int m, double xi, double yi, double zi, const double *restrict x,
-                        const double *restrict y, const double *restrict z,
-                        double *restrict d2) {
-#pragma omp simd
-    for (int l = 0; l < m; l++) {
-        const double dx = xi - x[l], dy = yi - y[l], dz = zi - z[l];
-        d2[l] = dx * dx + dy * dy + dz * dz;
-    }
-}
-
-enum { VERLET_BLOCK = 256 };
-
-/* Rebuild the Verlet list: every pair closer than 1 + skin, in (i, j) order.  The distances
- * of a row are taken in blocks of lanes, then the close pairs are appended in order. */
+/* Rebuild the Verlet list: every pair closer than 1 + skin, in (i, j) order. */
 static int verlet_rebuild(hyb_ws *w) {
     const int n = w->n;
     const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
     const double cut = 1.0 + w->skin, cut2 = cut * cut;
     const int *frozen = w->fz.nb > 0 ? w->fz.body : NULL;
-    double d2[VERLET_BLOCK] __attribute__((aligned(64)));
     int m = 0;
     for (int i = 0; i < n - 1; i++) {
-        for (int j0 = i + 1; j0 < n; j0 += VERLET_BLOCK) {
-            const int nb = n - j0 < VERLET_BLOCK ? n - j0 : VERLET_BLOCK;
-            dist2_block(nb, x[i], y[i], z[i], x + j0, y + j0, z + j0, d2);
-            for (int l = 0; l < nb; l++) {
-                if (d2[l] >= cut2) continue;
-                const int j = j0 + l;
-                if (frozen && (frozen[i] >= 0 || frozen[j] >= 0)) continue; /* rigid */
-                if (m == w->vcap) {
-                    int cap = w->vcap ? 2 * w->vcap : 8 * n + 16;
-                    int *a = realloc(w->vi, (size_t)cap * sizeof(int));
-                    if (!a) return 0;
-                    w->vi = a;
-                    int *b = realloc(w->vj, (size_t)cap * sizeof(int));
-                    if (!b) return 0;
-                    w->vj = b;
-                    w->vcap = cap;
-                }
-                w->vi[m] = i;
-                w->vj[m] = j;
-                m++;
+        const double xi = x[i], yi = y[i], zi = z[i];
+        for (int j = i + 1; j < n; j++) {
+            double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+            if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+            if (frozen && (frozen[i] >= 0 || frozen[j] >= 0)) continue; /* rigid: no contacts */
+            if (m == w->vcap) {
+                int cap = w->vcap ? 2 * w->vcap : 8 * n + 16;
+                int *a = realloc(w->vi, (size_t)cap * sizeof(int));
+                if (!a) return 0;
+                w->vi = a;
+                int *b = realloc(w->vj, (size_t)cap * sizeof(int));
+                if (!b) return 0;
+                w->vj = b;
+                w->vcap = cap;
             }
+            w->vi[m] = i;
+            w->vj[m] = j;
+            m++;
         }
     }
     w->nv = m;
     memcpy(w->xref, w->u, 3 * (size_t)n * sizeof(double));
     return 1;
-}
-
-enum { CAND_BLOCK = 64 };
-
-/* For a block of pairs with separations b[0..2] and relative velocities b[3..5], in lanes:
- * b[0] = |r_ij|, b[1] = |v_ij| and b[2] = the speed of the step rule (section 5: |v_ij|, or
- * the normal speed |v_ij . r_ij| / |r_ij|, so that the rigid rotation of touching pairs
- * does not shorten dt). */
-__attribute__((target_clones("avx512f", "avx2", "default")))
-static void pair_speeds(int nb, int normal_speed, double (*restrict b)[CAND_BLOCK]) {
-#pragma omp simd
-    for (int l = 0; l < nb; l++) {
-        const double dx = b[0][l], dy = b[1][l], dz = b[2][l];
-        const double dvx = b[3][l], dvy = b[4][l], dvz = b[5][l];
-        const double r = sqrt(dx * dx + dy * dy + dz * dz);
-        const double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
-        b[0][l] = r;
-        b[1][l] = vrel;
-        b[2][l] = normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
-    }
 }
 
 int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
@@ -130,37 +91,28 @@ int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
         if (!verlet_rebuild(w)) return 0;
     int m = 0, old = 0;
     double g = 0.0;
-    double b[6][CAND_BLOCK] __attribute__((aligned(64)));
-    for (int c0 = 0; c0 < w->nv; c0 += CAND_BLOCK) {
-        const int nb = w->nv - c0 < CAND_BLOCK ? w->nv - c0 : CAND_BLOCK;
-        const int *vi = w->vi + c0, *vj = w->vj + c0;
-        for (int l = 0; l < nb; l++) {
-            const int i = vi[l], j = vj[l];
-            b[0][l] = x[i] - x[j];
-            b[1][l] = y[i] - y[j];
-            b[2][l] = z[i] - z[j];
-            b[3][l] = vx[i] - vx[j];
-            b[4][l] = vy[i] - vy[j];
-            b[5][l] = vz[i] - vz[j];
-        }
-        pair_speeds(nb, p->dt_normal_speed, b);
-        for (int l = 0; l < nb; l++) {
-            const int i = vi[l], j = vj[l];
-            /* b[0] = |r_ij|, b[1] = |v_ij|, b[2] = the speed of the step rule */
-            if (b[0][l] - 1.0 >= b[1][l] * dt_max) continue;
-            if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
-            w->ci_new[m] = i;
-            w->cj_new[m] = j;
-            double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
-            /* carry the spring of this pair over from the previous list (both sorted) */
-            while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
-            if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
-                memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
-            else
-                memset(s, 0, HYB_SPRING_LEN * sizeof(double));
-            if (b[2][l] > g) g = b[2][l];
-            m++;
-        }
+    for (int c = 0; c < w->nv; c++) {
+        const int i = w->vi[c], j = w->vj[c];
+        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+        double r = sqrt(dx * dx + dy * dy + dz * dz);
+        double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+        double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
+        if (r - 1.0 >= vrel * dt_max) continue;
+        if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
+        w->ci_new[m] = i;
+        w->cj_new[m] = j;
+        double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
+        /* carry the spring of this pair over from the previous list (both sorted) */
+        while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
+        if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
+            memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
+        else
+            memset(s, 0, HYB_SPRING_LEN * sizeof(double));
+        /* section 5: g_max from |v_ij|, or from the normal speed (rigid rotation of
+         * touching pairs then does not shorten dt) */
+        double speed = p->dt_normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
+        if (speed > g) g = speed;
+        m++;
     }
     /* swap the new list in */
     int *ti = w->ci; w->ci = w->ci_new; w->ci_new = ti;
@@ -177,57 +129,35 @@ static inline void project(double *xi, const double n[3]) {
     for (int a = 0; a < 3; a++) xi[a] -= c * n[a];
 }
 
-/* For a block of separations b[0..2], in lanes: b[3] = |r_ij| and b[0..2] = the unit normal. */
-__attribute__((target_clones("avx512f", "avx2", "default")))
-static void unit_block(int nb, double (*restrict b)[CAND_BLOCK]) {
-#pragma omp simd
-    for (int l = 0; l < nb; l++) {
-        const double r = sqrt(b[0][l] * b[0][l] + b[1][l] * b[1][l] + b[2][l] * b[2][l]);
-        b[0][l] /= r;
-        b[1][l] /= r;
-        b[2][l] /= r;
-        b[3][l] = r;
-    }
-}
-
 void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt) {
     const int n = w->n;
-    const double *x = w->u, *y = w->u + n, *z = w->u + 2 * n;
-    double b[4][CAND_BLOCK] __attribute__((aligned(64)));
+    const double *u = w->u;
     int m = 0;
-    for (int c0 = 0; c0 < w->nc; c0 += CAND_BLOCK) {
-        const int nb = w->nc - c0 < CAND_BLOCK ? w->nc - c0 : CAND_BLOCK;
-        for (int l = 0; l < nb; l++) {
-            const int i = w->ci[c0 + l], j = w->cj[c0 + l];
-            b[0][l] = x[i] - x[j];
-            b[1][l] = y[i] - y[j];
-            b[2][l] = z[i] - z[j];
+    for (int c = 0; c < w->nc; c++) {
+        int i = w->ci[c], j = w->cj[c];
+        double r_ij[3] = {u[i] - u[j], u[n + i] - u[n + j], u[2 * n + i] - u[2 * n + j]};
+        double r = v3_norm(r_ij);
+        if (!(r < 1.0)) continue; /* separated: the spring is deleted */
+        double nrm[3] = {r_ij[0] / r, r_ij[1] / r, r_ij[2] / r};
+        double *s = w->sp + (size_t)c * HYB_SPRING_LEN;
+        project(s, nrm);
+        project(s + 3, nrm);
+        if (p->classic_sds) {
+            /* springs are not ODE state: xi <- proj(xi) + v_X(t + dt/2) dt, then reset */
+            const double *v = w->vmid + (size_t)c * HYB_SPRING_LEN;
+            double f_n = w->fnmid[c];
+            for (int a = 0; a < HYB_SPRING_LEN; a++) s[a] += v[a] * dt;
+            hyb_slider_reset(p->k_t, p->gamma_t, p->mu_t * f_n, 3, s, v);
+            hyb_slider_reset(p->k_r, p->gamma_r, p->mu_r * f_n, 3, s + 3, v + 3);
+            hyb_slider_reset(p->k_s, p->gamma_s, p->mu_s * f_n * p->torsion_length, 1, s + 6,
+                             v + 6);
         }
-        unit_block(nb, b);
-        for (int l = 0; l < nb; l++) {
-            const int c = c0 + l, i = w->ci[c], j = w->cj[c];
-            if (!(b[3][l] < 1.0)) continue; /* separated: the spring is deleted */
-            const double nrm[3] = {b[0][l], b[1][l], b[2][l]};
-            double *s = w->sp + (size_t)c * HYB_SPRING_LEN;
-            project(s, nrm);
-            project(s + 3, nrm);
-            if (p->classic_sds) {
-                /* springs are not ODE state: xi <- proj(xi) + v_X(t + dt/2) dt, then reset */
-                const double *v = w->vmid + (size_t)c * HYB_SPRING_LEN;
-                double f_n = w->fnmid[c];
-                for (int a = 0; a < HYB_SPRING_LEN; a++) s[a] += v[a] * dt;
-                hyb_slider_reset(p->k_t, p->gamma_t, p->mu_t * f_n, 3, s, v);
-                hyb_slider_reset(p->k_r, p->gamma_r, p->mu_r * f_n, 3, s + 3, v + 3);
-                hyb_slider_reset(p->k_s, p->gamma_s, p->mu_s * f_n * p->torsion_length, 1,
-                                 s + 6, v + 6);
-            }
-            if (m != c) {
-                w->ci[m] = i;
-                w->cj[m] = j;
-                memcpy(w->sp + (size_t)m * HYB_SPRING_LEN, s, HYB_SPRING_LEN * sizeof(double));
-            }
-            m++;
+        if (m != c) {
+            w->ci[m] = i;
+            w->cj[m] = j;
+            memcpy(w->sp + (size_t)m * HYB_SPRING_LEN, s, HYB_SPRING_LEN * sizeof(double));
         }
+        m++;
     }
     w->nc = m;
 }

@@ -79,46 +79,16 @@ void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt) {
  * Pairwise central impulses at fixed positions conserve linear and angular momentum exactly.
  * Fast mode has no rigid bodies inside the resolved phase, so every particle is soft here.
  */
-/* The near pairs in blocks: gather the separations and charge products of a block, take
- * the pair forces in vector lanes (the same sqrt and division as hyb_coulomb_pair, both
- * correctly rounded, so every lane is bitwise the scalar pair), then add them in pair order.
- * The scalar loop waited on the divider's latency pair after pair. */
-enum { NEAR_BLOCK = 64 };
-
-__attribute__((target_clones("avx512f", "avx2", "default")))
-static void near_block(int m, double *restrict dx, double *restrict dy, double *restrict dz,
-                       const double *restrict qq) {
-#pragma omp simd
-    for (int k = 0; k < m; k++) {
-        const double ir = 1.0 / __builtin_sqrt(dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k]);
-        const double s = qq[k] * ir * ir * ir;
-        dx[k] *= s;
-        dy[k] *= s;
-        dz[k] *= s;
-    }
-}
-
 void hyb_split_near_forces(const hyb_ws *w, const double *u, double sign, double *F) {
     const int n = w->n;
-    const double *x = u, *y = u + n, *z = u + 2 * n, *q = w->q;
-    double b[4][NEAR_BLOCK] __attribute__((aligned(64)));
-    for (int c0 = 0; c0 < w->split.nn; c0 += NEAR_BLOCK) {
-        const int m = w->split.nn - c0 < NEAR_BLOCK ? w->split.nn - c0 : NEAR_BLOCK;
-        const int *ni = w->split.ni + c0, *nj = w->split.nj + c0;
-        for (int k = 0; k < m; k++) {
-            const int i = ni[k], j = nj[k];
-            b[0][k] = x[i] - x[j];
-            b[1][k] = y[i] - y[j];
-            b[2][k] = z[i] - z[j];
-            b[3][k] = q[i] * q[j];
-        }
-        near_block(m, b[0], b[1], b[2], b[3]);
-        for (int k = 0; k < m; k++) {
-            const int i = ni[k], j = nj[k];
-            for (int a = 0; a < 3; a++) {
-                F[a * n + i] += sign * b[a][k];
-                F[a * n + j] -= sign * b[a][k];
-            }
+    for (int c = 0; c < w->split.nn; c++) {
+        int i = w->split.ni[c], j = w->split.nj[c];
+        double f[3];
+        hyb_coulomb_pair(u[i], u[n + i], u[2 * n + i], w->q[i], u[j], u[n + j], u[2 * n + j],
+                         w->q[j], f, f + 1, f + 2);
+        for (int a = 0; a < 3; a++) {
+            F[a * n + i] += sign * f[a];
+            F[a * n + j] -= sign * f[a];
         }
     }
 }

@@ -243,3 +243,24 @@ def test_compare_builds_quick(capsys: pytest.CaptureFixture[str]) -> None:
                                    "--", "csrc", "pyhybrid/_build.py"]).returncode == 0
     if same_sources:
         assert rows[0][2] == rows[1][2] and "digests: equal" in out
+
+
+def test_population_profile_adds_up(tmp_path: Path) -> None:
+    """The tables of a small population's profile partition its events' wall time."""
+    replay = runpy.run_path(str(BENCH / "replay_collisions.py"), run_name="replay_collisions")
+    pop = replay["generate"](12, 2.0, 1.1, 3, tmp_path / "pop.h5")
+    mod = runpy.run_path(str(BENCH / "population_profile.py"), run_name="population_profile")
+    p = mod["profile"](pop, [1.0, 2.0], 4, 0.5)
+    events = ph.read_population(pop).events
+    total = events["wall_time"].sum()
+    assert p["wall_s"] == pytest.approx(total)
+    assert p["wall_to"][-1]["wall_s"] == pytest.approx(total)
+    assert sum(b["wall_s"] for b in p["bins"]) == pytest.approx(total)
+    assert sum(b["events"] for b in p["bins"]) == len(events)
+    late = events[events["time_yr"] > 0.5]
+    for table in ("by_outcome", "by_size"):
+        assert sum(r["wall_s"] for r in p[table]) == pytest.approx(p["late_wall_s"])
+        assert sum(r["events"] for r in p[table]) == len(late)
+    assert sum(r["steps"] for r in p["by_size"]) == late["steps"].sum()
+    _run("population_profile.py", str(pop), "--times", "1", "--json", str(tmp_path / "p.json"))
+    assert json.loads((tmp_path / "p.json").read_text())["events"] == len(events)
