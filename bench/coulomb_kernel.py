@@ -8,7 +8,11 @@ one slow divider unit.  This compiles, with the core's own compile flags, ``coul
 twice, as it is and with ``hyb_coulomb_pair`` (sqrt and division, as before) in its lanes
 (``-DHYB_LANE_PAIR``), times both on the same random charges at each size (best of five
 repeats, one core) and prints ns per pair, the ratio of the two measured in this run, and
-the largest relative difference of the forces (round-off: a few 1e-16).
+the largest relative difference of the forces (round-off: a few 1e-16).  A third loop, not
+the core's and defined only here, does the same sum in single precision (double differences
+rounded to float, 16 float lanes, a float 1/|r| from three Newton steps): its time, the ratio
+to the core's loop, and its force error against the divider loop show what that precision
+would buy.
 
     python bench/coulomb_kernel.py                 # N = 60, 150, 300, 600
     python bench/coulomb_kernel.py --sizes 1000 --quick
@@ -58,6 +62,66 @@ static double best_ns_per_pair(kernel *k, int n, const double *x, const double *
     }
     return 1e9 * best / (0.5 * n * (n - 1));
 }
+/* Not the core's: the same loop in single precision (double differences rounded to float,
+ * float lanes, sums and a float 1/|r| from a bit-level guess and three Newton steps), only
+ * to measure what that precision would buy (README "Whole 98-yr populations"). */
+#define FL 16
+static inline float rsqrt_f(float r2) {
+    unsigned int bits;
+    __builtin_memcpy(&bits, &r2, sizeof bits);
+    bits = 0x5f375a86u - (bits >> 1);
+    float y;
+    __builtin_memcpy(&y, &bits, sizeof y);
+    const float h = 0.5f * r2;
+    for (int k = 0; k < 3; k++) y = y * (1.5f - h * y * y);
+    return y;
+}
+__attribute__((target_clones("avx512f", "avx2", "default")))
+static void mixed_forces(int n, const double *restrict x, const double *restrict y,
+                         const double *restrict z, const float *restrict q, float *restrict fx,
+                         float *restrict fy, float *restrict fz) {
+    for (int i = 0; i < n - 1; i++) {
+        const double xi = x[i], yi = y[i], zi = z[i];
+        const float qi = q[i];
+        float ax[FL] = {0}, ay[FL] = {0}, az[FL] = {0};
+        int j = i + 1;
+        for (; j + FL <= n; j += FL) {
+            const double *restrict xj = x + j, *restrict yj = y + j, *restrict zj = z + j;
+            const float *restrict qj = q + j;
+            float *restrict gx = fx + j, *restrict gy = fy + j, *restrict gz = fz + j;
+#pragma omp simd
+            for (int l = 0; l < FL; l++) {
+                float dx = (float)(xi - xj[l]), dy = (float)(yi - yj[l]), dz = (float)(zi - zj[l]);
+                float ir = rsqrt_f(dx * dx + dy * dy + dz * dz);
+                float s = qi * qj[l] * ir * ir * ir;
+                ax[l] += s * dx; ay[l] += s * dy; az[l] += s * dz;
+                gx[l] -= s * dx; gy[l] -= s * dy; gz[l] -= s * dz;
+            }
+        }
+        for (int l = 0; j < n; j++, l++) {
+            float dx = (float)(xi - x[j]), dy = (float)(yi - y[j]), dz = (float)(zi - z[j]);
+            float ir = 1.0f / sqrtf(dx * dx + dy * dy + dz * dz);
+            float s = qi * q[j] * ir * ir * ir;
+            ax[l] += s * dx; ay[l] += s * dy; az[l] += s * dz;
+            fx[j] -= s * dx; fy[j] -= s * dy; fz[j] -= s * dz;
+        }
+        float sx = 0.0f, sy = 0.0f, sz = 0.0f;
+        for (int l = 0; l < FL; l++) { sx += ax[l]; sy += ay[l]; sz += az[l]; }
+        fx[i] += sx; fy[i] += sy; fz[i] += sz;
+    }
+}
+static double best_mixed_ns_per_pair(int n, const double *x, const float *q, float *f,
+                                     double pairs_per_size) {
+    int reps = (int)(pairs_per_size / ((double)n * n)) + 1;
+    double best = 1e300;
+    for (int r5 = 0; r5 < 5; r5++) {
+        double t0 = now();
+        for (int r = 0; r < reps; r++) mixed_forces(n, x, x + n, x + 2 * n, q, f, f + n, f + 2 * n);
+        double t = (now() - t0) / reps;
+        if (t < best) best = t;
+    }
+    return 1e9 * best / (0.5 * n * (n - 1));
+}
 int main(int argc, char **argv) {
     double work = atof(argv[1]);
     for (int a = 2; a < argc; a++) {
@@ -69,18 +133,25 @@ int main(int argc, char **argv) {
         double side = 2.0 * sqrt((double)n);
         for (int i = 0; i < 3 * n; i++) x[i] = side * rand() / RAND_MAX;
         for (int i = 0; i < n; i++) q[i] = (rand() & 1) ? 1.0 : -1.0;
+        float *qf = malloc(n * sizeof(float)), *f3 = calloc(3 * n, sizeof(float));
+        for (int i = 0; i < n; i++) qf[i] = (float)q[i];
         double d = best_ns_per_pair(divider_forces, n, x, q, f1, work);
         double k = best_ns_per_pair(hyb_coulomb_forces, n, x, q, f2, work);
+        double s = best_mixed_ns_per_pair(n, x, qf, f3, work);
+        for (int i = 0; i < 3 * n; i++) f3[i] = 0.0f;
+        mixed_forces(n, x, x + n, x + 2 * n, qf, f3, f3 + n, f3 + 2 * n);
         for (int i = 0; i < 3 * n; i++) f1[i] = f2[i] = 0.0;
         divider_forces(n, x, x + n, x + 2 * n, q, f1, f1 + n, f1 + 2 * n);
         hyb_coulomb_forces(n, x, x + n, x + 2 * n, q, f2, f2 + n, f2 + 2 * n);
-        double dev = 0.0, scale = 0.0;
+        double dev = 0.0, dev_s = 0.0, scale = 0.0;
         for (int i = 0; i < 3 * n; i++) {
             if (fabs(f1[i] - f2[i]) > dev) dev = fabs(f1[i] - f2[i]);
+            if (fabs(f1[i] - f3[i]) > dev_s) dev_s = fabs(f1[i] - f3[i]);
             if (fabs(f1[i]) > scale) scale = fabs(f1[i]);
         }
-        printf("%d | %.3f | %.3f | %.2f | %.1e\n", n, d, k, d / k, dev / scale);
-        free(x); free(q); free(f1); free(f2);
+        printf("%d | %.3f | %.3f | %.2f | %.1e | %.3f | %.2f | %.1e\n", n, d, k, d / k,
+               dev / scale, s, k / s, dev_s / scale);
+        free(x); free(q); free(f1); free(f2); free(qf); free(f3);
     }
     return 0;
 }
@@ -110,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
         work = 3e6 if args.quick else 3e7
         out = subprocess.run([str(exe), str(work), *map(str, args.sizes)], check=True,
                              capture_output=True, text=True).stdout  # fmt: skip
-    print("N | divider [ns/pair] | Newton steps [ns/pair] | ratio | max |dF| / max |F|")
+    print("N | divider [ns/pair] | Newton steps [ns/pair] | ratio | max |dF| / max |F| | "
+          "single precision [ns/pair] | Newton / single | single: max |dF| / max |F|")
     print(out, end="")
     return 0
 

@@ -221,12 +221,13 @@ def test_compare_ensembles_tail_m_star() -> None:
 
 
 def test_coulomb_kernel_quick(capsys: pytest.CaptureFixture[str]) -> None:
-    """Both loops compile with the core's flags and agree to round-off (the timing is not
-    looked at)."""
+    """The loops compile with the core's flags and agree to double round-off, the
+    single-precision reference to float round-off (the timing is not looked at)."""
     _run("coulomb_kernel.py", "--quick", "--sizes", "9", "40")
     rows = [line.split("|") for line in capsys.readouterr().out.splitlines()[1:]]
     assert [int(r[0]) for r in rows] == [9, 40]
     assert all(float(r[4]) < 1e-14 for r in rows)
+    assert all(1e-9 < float(r[7]) < 1e-4 for r in rows)  # single precision: float round-off
 
 
 @pytest.mark.skipif(not (BENCH.parent / ".git").exists(), reason="needs the git checkout")
