@@ -43,25 +43,24 @@ DRIVER = r"""
  * steps): -DHYB_LANE_PAIR=hyb_coulomb_pair -Dhyb_coulomb_forces=divider_forces */
 void divider_forces(int, const double *, const double *, const double *, const double *,
                     double *, double *, double *);
-typedef void kernel(int, const double *, const double *, const double *, const double *,
-                    double *, double *, double *);
 static double now(void) {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
-static double best_ns_per_pair(kernel *k, int n, const double *x, const double *q, double *f,
-                               double pairs_per_size) {
-    int reps = (int)(pairs_per_size / ((double)n * n)) + 1;
-    double best = 1e300;
-    for (int r5 = 0; r5 < 5; r5++) {
-        double t0 = now();
-        for (int r = 0; r < reps; r++) k(n, x, x + n, x + 2 * n, q, f, f + n, f + 2 * n);
-        double t = (now() - t0) / reps;
-        if (t < best) best = t;
-    }
-    return 1e9 * best / (0.5 * n * (n - 1));
-}
+/* ns per pair of the best of five repeats of CALL, each repeated to about work pair sums */
+#define NS_PER_PAIR(out, n, work, CALL)                                        \
+    do {                                                                       \
+        int reps_ = (int)((work) / ((double)(n) * (n))) + 1;                   \
+        double best_ = 1e300;                                                  \
+        for (int r5_ = 0; r5_ < 5; r5_++) {                                    \
+            double t0_ = now();                                                \
+            for (int r_ = 0; r_ < reps_; r_++) CALL;                           \
+            double t_ = (now() - t0_) / reps_;                                 \
+            if (t_ < best_) best_ = t_;                                        \
+        }                                                                      \
+        (out) = 1e9 * best_ / (0.5 * (n) * ((n) - 1));                         \
+    } while (0)
 /* Not the core's: the same loop in single precision (double differences rounded to float,
  * float lanes, sums and a float 1/|r| from a bit-level guess and three Newton steps), only
  * to measure what that precision would buy (README "Whole 98-yr populations"). */
@@ -110,18 +109,6 @@ static void mixed_forces(int n, const double *restrict x, const double *restrict
         fx[i] += sx; fy[i] += sy; fz[i] += sz;
     }
 }
-static double best_mixed_ns_per_pair(int n, const double *x, const float *q, float *f,
-                                     double pairs_per_size) {
-    int reps = (int)(pairs_per_size / ((double)n * n)) + 1;
-    double best = 1e300;
-    for (int r5 = 0; r5 < 5; r5++) {
-        double t0 = now();
-        for (int r = 0; r < reps; r++) mixed_forces(n, x, x + n, x + 2 * n, q, f, f + n, f + 2 * n);
-        double t = (now() - t0) / reps;
-        if (t < best) best = t;
-    }
-    return 1e9 * best / (0.5 * n * (n - 1));
-}
 int main(int argc, char **argv) {
     double work = atof(argv[1]);
     for (int a = 2; a < argc; a++) {
@@ -135,9 +122,11 @@ int main(int argc, char **argv) {
         for (int i = 0; i < n; i++) q[i] = (rand() & 1) ? 1.0 : -1.0;
         float *qf = malloc(n * sizeof(float)), *f3 = calloc(3 * n, sizeof(float));
         for (int i = 0; i < n; i++) qf[i] = (float)q[i];
-        double d = best_ns_per_pair(divider_forces, n, x, q, f1, work);
-        double k = best_ns_per_pair(hyb_coulomb_forces, n, x, q, f2, work);
-        double s = best_mixed_ns_per_pair(n, x, qf, f3, work);
+        double d, k, s;
+        NS_PER_PAIR(d, n, work, divider_forces(n, x, x + n, x + 2 * n, q, f1, f1 + n, f1 + 2 * n));
+        NS_PER_PAIR(k, n, work,
+                    hyb_coulomb_forces(n, x, x + n, x + 2 * n, q, f2, f2 + n, f2 + 2 * n));
+        NS_PER_PAIR(s, n, work, mixed_forces(n, x, x + n, x + 2 * n, qf, f3, f3 + n, f3 + 2 * n));
         for (int i = 0; i < 3 * n; i++) f3[i] = 0.0f;
         mixed_forces(n, x, x + n, x + 2 * n, qf, f3, f3 + n, f3 + 2 * n);
         for (int i = 0; i < 3 * n; i++) f1[i] = f2[i] = 0.0;
