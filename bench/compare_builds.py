@@ -29,6 +29,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,12 +44,14 @@ def export(rev: str, dest: Path) -> None:
                    capture_output=True)  # fmt: skip
 
 
-def replay(root: Path, replay_args: list[str], out: Path, cwd: Path) -> dict:
-    """Run ``root``'s replay benchmark with ``root``'s package first on the path."""
+def replay(root: Path, replay_args: list[str], out: Path) -> dict[str, Any]:
+    """Run ``root``'s replay benchmark with ``root``'s package first on the path.  It runs in
+    the caller's directory (a script's own directory, not the working one, leads the
+    import path), so the population file is found as given."""
     env = dict(os.environ, PYTHONPATH=str(root))
     cmd = [sys.executable, str(root / "bench" / "replay_collisions.py"), *replay_args,
            "--json", str(out)]  # fmt: skip
-    subprocess.run(cmd, cwd=cwd, env=env, check=True, capture_output=True, text=True)
+    subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
     return json.loads(out.read_text())
 
 
@@ -62,9 +65,6 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--repeats must be >= 1, got {args.repeats}")
     if "--json" in replay_args:
         ap.error("--json is set per run by this script")
-    # a population file given relative to the caller's directory: make it absolute
-    replay_args = [str(Path(a).resolve()) if a.endswith(".h5") and Path(a).exists() else a
-                   for a in replay_args]  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         try:
@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         for r in range(args.repeats):
             order = ["base", "this tree"] if r % 2 == 0 else ["this tree", "base"]
             for name in order:
-                rec = replay(builds[name], replay_args, tmp / f"{r}-{len(runs)}.json", tmp)
+                rec = replay(builds[name], replay_args, tmp / f"{r}-{len(runs)}.json")
                 runs.append((r, name, rec["rows"][0]))
         print(f"base {args.base} against this tree ({ROOT.name}); replay arguments: "
               f"{' '.join(replay_args)}")  # fmt: skip

@@ -61,9 +61,10 @@ static double now(void) {
         }                                                                      \
         (out) = 1e9 * best_ / (0.5 * (n) * ((n) - 1));                         \
     } while (0)
-/* Not the core's: the same loop in single precision (double differences rounded to float,
- * float lanes, sums and a float 1/|r| from a bit-level guess and three Newton steps), only
- * to measure what that precision would buy (README "Whole 98-yr populations"). */
+/* Not the core's: the same sum (physics.md section 4, q_i q_j r_ij / |r_ij|^3) in single
+ * precision (double differences rounded to float, float lanes, sums and a float 1/|r| from
+ * a bit-level guess and three Newton steps), only to measure what that precision would buy
+ * (README "Whole 98-yr populations"). */
 #define FL 16
 static inline float rsqrt_f(float r2) {
     unsigned int bits;
