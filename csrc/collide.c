@@ -177,7 +177,7 @@ static hyb_status load_contacts(hyb_ws *w, const hyb_body *a, const hyb_body *b,
     return HYB_OK;
 }
 
-static void trace_row(const hyb_ws *w, const hyb_params *p, const hyb_setup *s,
+static void trace_row(hyb_ws *w, const hyb_params *p, const hyb_setup *s,
                       hyb_result *out, double t, double dt) {
     if (!s->trace || out->n_trace >= s->trace_capacity) return;
     double *row = s->trace + (size_t)out->n_trace * HYB_TRACE_COLS;
@@ -194,6 +194,15 @@ static void trace_row(const hyb_ws *w, const hyb_params *p, const hyb_setup *s,
     }
     row[12] = touching;
     row[13] = dt;
+    /* the state of the fragments (hyb_fragments ran on this state): diagnostics only, the
+     * scratch of the temperatures is not read by any decision after the trace */
+    double *tmax = w->fscratch + 15 * (size_t)n;
+    hyb_fragments_temperatures(w, tmax);
+    row[14] = w->nfrag;
+    row[15] = 0.0;
+    for (int f = 0; f < w->nfrag; f++)
+        if (tmax[f] > row[15]) row[15] = tmax[f];
+    row[16] = w->nfrag > 1 ? hyb_fragments_min_gap(w) : NAN;
     if (s->trace_pos) { /* positions of this row, written into the caller's buffer */
         double *x = s->trace_pos + (size_t)out->n_trace * 3 * (size_t)n;
         for (int k = 0; k < n; k++)

@@ -45,7 +45,12 @@ TRACE_COLUMNS = (
     "Lz",
     "n_touching",
     "dt",
+    "n_fragments",
+    "T_max",
+    "min_gap",
 )
+if len(TRACE_COLUMNS) != lib.HYB_TRACE_COLS:  # the names must follow csrc/hyb.h
+    raise ImportError(f"trace columns {len(TRACE_COLUMNS)} != HYB_TRACE_COLS {lib.HYB_TRACE_COLS}")
 
 Array = NDArray[np.float64]
 

@@ -147,6 +147,32 @@ def test_replay_collisions_quick(tmp_path: Path) -> None:
     assert json.loads(out.read_text())["rows"][0]["digest"] == rec["rows"][0]["digest"]
 
 
+def test_late_collisions_quick(tmp_path: Path) -> None:
+    """late_collisions.py splits the resolved steps by phase into exactly the collisions'
+    steps, counts a trace row's steps in one state class, and compares the outcomes of
+    the longer run."""
+    out = tmp_path / "late.json"
+    _run("late_collisions.py", "--quick", "--end-factor", "4", "--trace-every", "8",
+         "--json", str(out))  # fmt: skip
+    rec = json.loads(out.read_text())
+    assert rec["ran_dem"] > 0
+    assert sum(rec["phase_steps"].values()) == rec["resolved_steps"] > 0
+    traced = sum(rec["state_steps_traced"].values())
+    assert traced % 8 == 0 and rec["resolved_steps"] - 8 * rec["ran_dem"] < traced
+    assert traced <= rec["resolved_steps"]
+    assert 0 <= rec["outcomes_changed"] <= rec["ran_dem"]
+
+
+def test_late_collisions_state_classes() -> None:
+    mod = runpy.run_path(str(BENCH / "late_collisions.py"), run_name="late_collisions")
+    idx, states = mod["state_index"], mod["STATES"]
+    assert states[idx(1, 5e-4, float("nan"), 1e-3, 2.0)] == "quiet, one fragment"
+    assert states[idx(3, 2e-3, 0.05, 1e-3, 2.0)] == "hot, gap < 0.1 d"
+    assert states[idx(2, 1e-3, 1.0, 1e-3, 2.0)] == "hot, gap 0.1 d to switch gap"  # T = T_f
+    assert states[idx(2, 1e-4, 2.0, 1e-3, 2.0)] == "quiet, gap >= switch gap"
+    assert states[idx(2, float("nan"), 3.0, 1e-3, 2.0)] == "hot, gap >= switch gap"
+
+
 def test_replay_draws_only_large_pairs_with_min_particles() -> None:
     """--min-particles draws by KMC rate among the pairs of at least that many particles
     together, and names the bound when no pair has them."""

@@ -1,0 +1,199 @@
+"""Where the resolved steps of late collisions go, by phase and by the state of the fragments
+(a benchmark, not a test).
+
+It draws ``--collisions`` pairs from the final state of a population file by KMC rate
+(``replay_collisions.draw_pairs``: Gamma_ij / Gamma and the rms speed v_ij, physics.md
+section 8), runs each in ``--mode`` with a trace row every ``--trace-every`` resolved steps,
+and counts the resolved steps:
+
+* by phase of the collision (section 7): soft approach (before the first contact, or before
+  t_r when t_r comes first), contact up to t_r, after t_r (``population_cost.phase_steps``);
+* by the state at each trace row (the core's trace columns ``n_fragments``, ``T_max`` and
+  ``min_gap``): the fragments are *hot* when the largest particle kinetic energy in a
+  fragment's co-moving, co-rotating frame is at or above the freezing temperature (the
+  quantity of the freezing and end criteria, sections 6-7), *quiet* otherwise; and they are
+  one fragment, apart by less than 0.1 d (a rattling agglomerate whose contacts flicker, or
+  fragments just parting), by 0.1 d up to the switch gap (where fast mode must resolve the
+  DEM), or by more than the switch gap (where quiet fragments may be rigid).
+
+Quiet fragments beyond the switch gap are the only resolved steps that a freezing rule could
+still take away; hot ones are the relaxation that the end rule waits for.
+
+With ``--end-factor F`` every collision runs once more with ``end_factor`` = F (the same
+random numbers) and the outcomes (sorted fragment sizes) are compared: the end of these
+collisions is converged when none changes (README "The end of a collision is now converged").
+
+    python bench/late_collisions.py results/q~1.1/pop~0.h5 --collisions 30 --min-particles 100
+    python bench/late_collisions.py POP.h5 --collisions 80 --min-particles 100 --end-factor 4
+    python bench/late_collisions.py --quick --json late.json
+
+Counts only, no timing is asserted.  A trace row costs an O(N^2) energy and gap sum, so the
+traced collisions run slower than untraced ones (their steps are the same).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import pyhybrid as ph
+from pyhybrid.config import parse_config
+from pyhybrid.errors import NoCollision
+from pyhybrid.kmc import DemBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from population_cost import phase_steps  # noqa: E402
+from replay_collisions import draw_pairs, generate  # noqa: E402
+
+PHASES = ("soft approach", "contact to t_r", "after t_r")
+#: gap classes of a trace row [d]; the last edge is the switch gap (set per run)
+FLICKER_GAP = 0.1
+STATES = tuple(f"{heat}, {where}" for heat in ("hot", "quiet")
+               for where in ("one fragment", f"gap < {FLICKER_GAP} d",
+                             f"gap {FLICKER_GAP} d to switch gap",
+                             "gap >= switch gap"))  # fmt: skip
+
+
+def state_index(n_fragments: float, t_max: float, min_gap: float, temperature: float,
+                switch_gap: float) -> int:  # fmt: skip
+    """Index into STATES of one trace row (NaN T_max counts as hot)."""
+    heat = 0 if not t_max < temperature else 1
+    if n_fragments < 2:
+        where = 0
+    elif min_gap < FLICKER_GAP:
+        where = 1
+    elif min_gap < switch_gap:
+        where = 2
+    else:
+        where = 3
+    return 4 * heat + where
+
+
+def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
+            contact: ph.ContactParams, mode: str, cross_section_extent: str, seed: int,
+            trace_every: int, end_factor: float | None) -> dict[str, Any]:  # fmt: skip
+    """Run every pair traced; collision c gets the generator seeded (seed, c)."""
+    backend = DemBackend(contact, mode, cross_section_extent)
+    longer = (DemBackend(dataclasses.replace(contact, end_factor=end_factor), mode,
+                         cross_section_extent) if end_factor else None)  # fmt: skip
+    phases = np.zeros(len(PHASES), np.int64)
+    states = np.zeros(len(STATES), np.int64)
+    ran = resolved = changed = late_contact = 0
+    examples: list[str] = []
+    for c, (i, j, v) in enumerate(pairs):
+        try:
+            res = backend.run(aggs[i], aggs[j], v, np.random.default_rng([seed, c]),
+                              trace_every=trace_every)  # fmt: skip
+        except NoCollision:
+            continue
+        ran += 1
+        s, tr = res.stats, res.trace
+        steps = int(s["resolved_steps"])
+        resolved += steps
+        rows = tr.iloc[1:]  # the row of the setup, t = 0, stands for no step
+        phases += phase_steps(rows.t.to_numpy(), steps, trace_every,
+                              float(s["first_contact_time"]), float(s["recede_time"]),
+                              float(s["simulated_time"]))  # fmt: skip
+        for nf, t_max, gap in zip(rows.n_fragments, rows.T_max, rows.min_gap, strict=True):
+            states[state_index(nf, t_max, gap, contact.temperature, contact.switch_gap)] += (
+                trace_every)
+        late_contact += bool(s["first_contact_time"] > s["recede_time"])
+        if longer is not None:
+            again = longer.run(aggs[i], aggs[j], v, np.random.default_rng([seed, c]))
+            a = sorted((f.size for f in res.fragments), reverse=True)
+            b = sorted((f.size for f in again.fragments), reverse=True)
+            if a != b:
+                changed += 1
+                examples.append(f"{aggs[i].size} + {aggs[j].size}: {a} -> {b}")
+    return {"ran_dem": ran, "resolved_steps": resolved,
+            "phase_steps": dict(zip(PHASES, phases.tolist(), strict=True)),
+            "state_steps_traced": dict(zip(STATES, states.tolist(), strict=True)),
+            "contact_after_t_r": late_contact,
+            "end_factor": end_factor, "outcomes_changed": changed if end_factor else None,
+            "changed_examples": examples}  # fmt: skip
+
+
+def _table(title: str, counts: dict[str, int]) -> None:
+    total = sum(counts.values())
+    print(f"\n{title} | steps | share")
+    print("---|---|---")
+    for k, n in counts.items():
+        print(f"{k} | {n} | {100 * n / total if total else 0:.1f} %")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("population", nargs="?", help="population file (final state replayed)")
+    ap.add_argument("--collisions", type=int, default=30)
+    ap.add_argument("--min-particles", type=int, default=0,
+                    help="draw only among pairs of at least this many particles together")
+    ap.add_argument("--mode", default="fast", choices=("fast", "paper"))
+    ap.add_argument("--trace-every", type=int, default=20,
+                    help="resolved steps per trace row (the resolution of the counts)")
+    ap.add_argument("--end-factor", type=float, default=None,
+                    help="also run every collision with this end_factor and compare outcomes")
+    ap.add_argument("--seed", type=int, default=7, help="pair draw and collision seeds")
+    ap.add_argument("--quick", action="store_true", help="12 dimers to 2 yr, 4 collisions")
+    ap.add_argument("--json", help="write the record here")
+    args = ap.parse_args(argv)
+    if args.collisions < 1:
+        ap.error(f"--collisions must be >= 1, got {args.collisions}")
+    if args.trace_every < 1:
+        ap.error(f"--trace-every must be >= 1, got {args.trace_every}")
+    if args.end_factor is not None and not args.end_factor > 0:
+        ap.error(f"--end-factor must be > 0, got {args.end_factor}")
+    if (args.population is None) != args.quick:
+        ap.error("give a population file or --quick (not both)")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = (Path(args.population) if args.population
+                else generate(12, 2.0, 1.1, args.seed, Path(tmp) / "pop.h5"))  # fmt: skip
+        rec = ph.read_population(path)
+        config = parse_config(rec.config)
+        aggs = rec.final_state()
+    if args.quick:
+        args.collisions = 4
+    if len(aggs) < 2:
+        print(f"{path}: fewer than two agglomerates at the end; nothing to replay")
+        return 1
+    try:
+        pairs = draw_pairs(aggs, config, args.collisions, np.random.default_rng(args.seed),
+                           args.min_particles)  # fmt: skip
+    except ValueError as err:
+        ap.error(str(err))
+    sizes = np.array([a.size for a in aggs])
+    print(f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
+          f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
+          + (f" among pairs of >= {args.min_particles} particles" if args.min_particles else "")
+          + f"; {args.mode} mode, a trace row every {args.trace_every} steps")  # fmt: skip
+    out = analyse(aggs, pairs, config.contact, args.mode, config.cross_section_extent,
+                  args.seed, args.trace_every, args.end_factor)  # fmt: skip
+    print(f"{out['ran_dem']} collisions ran the DEM, {out['resolved_steps']} resolved steps; "
+          f"first contact after t_r in {out['contact_after_t_r']}")  # fmt: skip
+    _table("phase", out["phase_steps"])
+    _table(f"state at the trace rows (freezing temperature {config.contact.temperature:g}, "
+           f"switch gap {config.contact.switch_gap:g} d)", out["state_steps_traced"])  # fmt: skip
+    if args.end_factor:
+        print(f"\nend_factor {args.end_factor:g} against {config.contact.end_factor:g}: "
+              f"{out['outcomes_changed']} of {out['ran_dem']} outcomes changed")
+        for e in out["changed_examples"]:
+            print("  ", e)
+    if args.json:
+        Path(args.json).write_text(json.dumps({
+            "command": " ".join(["bench/late_collisions.py", *(argv or sys.argv[1:])]),
+            "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
+            "population": {"t_yr": rec.end_time_yr, "agglomerates": len(aggs),
+                           "mean_size": float(sizes.mean()), "largest": int(sizes.max())},
+            **out}, indent=1))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
