@@ -96,6 +96,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
                              "fast_coulomb_every": 8}),
     "fast_gap15": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
                             "switch_gap": 1.5}),
+    # the step rule x 3: n_c / 3 = 16.7 steps per contact time, steps up to 3e-3 tau
+    "fast_dt3": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
+                          "fast_dt_factor": 3.0}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

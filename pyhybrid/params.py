@@ -240,6 +240,21 @@ class ContactParams:
         """The parameters as a plain dict (for provenance in output files)."""
         return asdict(self)
 
+    def _linear_modes(self, overlap: float) -> dict[str, tuple[float, float, float]]:
+        """(inertia, damping, stiffness) of every linearised contact mode of two equal
+        spheres (see :meth:`damping_ratios`)."""
+        if not (math.isfinite(overlap) and overlap > 0):
+            raise ValueError(f"overlap must be finite and > 0, got {overlap!r}")
+        m_eff, i_eff, r_eff = 0.5, 0.05, 0.25
+        rr2 = self.rolling_radius**2
+        root = math.sqrt(r_eff * overlap)
+        return {
+            "sliding": (2.0 / 7.0 * m_eff, self.gamma_t, self.k_t),
+            "rolling": (i_eff, self.gamma_r * rr2, self.k_r * rr2),
+            "torsion": (i_eff, self.gamma_s, self.k_s),
+            "normal": (m_eff, self.gamma_n * m_eff * root, 1.5 * self.k_n * root),
+        }
+
     def damping_ratios(self, overlap: float) -> dict[str, float]:
         """Damping ratio zeta = c / (2 sqrt(k m)) of every contact mode of two equal spheres
         (physics.md sections 2-3, "Open": the paper calls all modes critically damped).
@@ -251,19 +266,31 @@ class ContactParams:
         c = gamma_n m_eff sqrt(R_eff xi), on m_eff = 1/2.  With Table 1: 1.08, 1.98
         (R_r = R_eff; 0.99 with R_eff/2), 0.97, and 0.073 at the static overlap of q = 1.
         """
-        if not (math.isfinite(overlap) and overlap > 0):
-            raise ValueError(f"overlap must be finite and > 0, got {overlap!r}")
-        m_eff, i_eff, r_eff = 0.5, 0.05, 0.25
-        m_t = 2.0 / 7.0 * m_eff
-        rr = self.rolling_radius
-        root = math.sqrt(r_eff * overlap)
-        return {
-            "sliding": self.gamma_t / (2.0 * math.sqrt(self.k_t * m_t)),
-            "rolling": self.gamma_r * rr**2 / (2.0 * math.sqrt(self.k_r * rr**2 * i_eff)),
-            "torsion": self.gamma_s / (2.0 * math.sqrt(self.k_s * i_eff)),
-            "normal": self.gamma_n * m_eff * root
-            / (2.0 * math.sqrt(1.5 * self.k_n * root * m_eff)),
-        }
+        return {mode: c / (2.0 * math.sqrt(k * m))
+                for mode, (m, c, k) in self._linear_modes(overlap).items()}  # fmt: skip
+
+    def midpoint_decay_errors(self, dt: float, overlap: float) -> dict[str, float]:
+        """Relative error of the explicit midpoint step (physics.md section 5) in the decay
+        rate of every linearised contact mode (:meth:`damping_ratios`), at step ``dt`` [tau].
+
+        A mode m x'' + c x' + k x = 0 has roots lambda = (-c +- sqrt(c^2 - 4 m k)) / (2 m);
+        one midpoint step multiplies its amplitude by R(z) = 1 + z + z^2 / 2, z = lambda dt,
+        so it decays at -ln|R(z)| / dt instead of -Re lambda.  Returned per mode: the root
+        with the larger relative error, (numerical - exact) / exact (negative: the step
+        damps too little).  With Table 1 at dt = 2e-3 and the static overlap of q = 1:
+        normal +0.6 %, sliding -3.3 %, rolling -7.8 % (its fast root), torsion -1.4 %.
+        """
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        out = {}
+        for mode, (m, c, k) in self._linear_modes(overlap).items():
+            disc = complex(c * c - 4.0 * m * k) ** 0.5
+            errors = []
+            for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m)):
+                z = lam * dt
+                errors.append(-math.log(abs(1.0 + z + 0.5 * z * z)) / dt / -lam.real - 1.0)
+            out[mode] = max(errors, key=abs)
+        return out
 
     def contact_time(self, g: float) -> float:
         """Contact duration t_c(g) of two monomers at impact speed g [tau] (section 2 fit)."""

@@ -196,6 +196,42 @@ def test_damping_ratios_of_table_1() -> None:
         ph.ContactParams().damping_ratios(0.0)
 
 
+def _midpoint_decay_rate(m: float, c: float, k: float, lam: complex, dt: float) -> float:
+    """Decay rate [1/tau] of m x'' + c x' + k x = 0 stepped with the explicit midpoint
+    method (physics.md section 5), started on the mode of root ``lam``."""
+    u = np.array([1.0, lam], complex)  # (x, v): the eigenvector of the root
+
+    def rhs(u: np.ndarray) -> np.ndarray:
+        return np.array([u[1], -(c * u[1] + k * u[0]) / m])
+
+    steps = 20
+    for _ in range(steps):
+        u = u + dt * rhs(u + 0.5 * dt * rhs(u))
+    return -math.log(abs(u[0])) / (steps * dt)
+
+
+@pytest.mark.parametrize("dt", [1e-3, 2e-3, 3e-3])
+def test_midpoint_decay_errors_are_those_of_the_stepped_modes(dt: float) -> None:
+    """ContactParams.midpoint_decay_errors against the midpoint method stepped in numpy on
+    each root of each linearised mode; second order in dt."""
+    p, xi = ph.ContactParams(), ph.static_overlap(1.0)
+    errors = p.midpoint_decay_errors(dt, xi)
+    for mode, (m, c, k) in p._linear_modes(xi).items():
+        disc = complex(c * c - 4 * m * k) ** 0.5
+        stepped = [_midpoint_decay_rate(m, c, k, lam, dt) / -lam.real - 1
+                   for lam in ((-c + disc) / (2 * m), (-c - disc) / (2 * m))]  # fmt: skip
+        assert errors[mode] == pytest.approx(max(stepped, key=abs), rel=1e-9, abs=1e-12)
+    half = p.midpoint_decay_errors(dt / 2, xi)
+    for mode in ("sliding", "rolling", "torsion"):  # damped near or beyond critical:
+        assert 2.5 < errors[mode] / half[mode] < 5.5  # second order, 4x for half the step
+    # the weakly damped normal mode: the step's anti-damping (omega dt)^4 / 8 competes
+    # with second-order terms, so only the limit is checked
+    assert abs(p.midpoint_decay_errors(dt / 10, xi)["normal"]) < 0.1 * abs(errors["normal"])
+    assert p.midpoint_decay_errors(2e-3, xi)["rolling"] == pytest.approx(-0.078, abs=1e-3)
+    with pytest.raises(ValueError, match="dt"):
+        p.midpoint_decay_errors(0.0, xi)
+
+
 def _relative_spin(params: ph.ContactParams, mode: str, steps: int) -> np.ndarray:
     """Relative angular velocity (w_0 - w_1).e of a Coulomb-bound dimer whose spheres were
     given opposite spins about e (torsion: the bond axis; rolling: perpendicular to it),
