@@ -27,9 +27,10 @@ def test_rutherford_orbit_integrated_entirely_in_a_rigid_phase() -> None:
     assert e1 == pytest.approx(e0, rel=1e-8)
 
 
-# exact pairwise sum at any distance, and the paper's step rule in both modes, so that only
-# the rigid phases differ
-EXACT = ph.ContactParams(multipole_distance_factor=1e6, dt_normal_speed=False)
+# exact pairwise sum at any distance, and the paper's step rule and Coulomb sums in both
+# modes (fast mode's step factor and impulses off), so that only the rigid phases differ
+EXACT = ph.ContactParams(multipole_distance_factor=1e6, dt_normal_speed=False,
+                         fast_dt_factor=1.0, fast_coulomb_every=0)
 
 
 @pytest.mark.parametrize("seed", range(6))

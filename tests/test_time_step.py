@@ -14,7 +14,7 @@ import pyhybrid as ph
 def test_head_on_impacts_do_not_depend_on_the_rule(g: float) -> None:
     # head on, v_ij is normal: both rules see the same speed, step for step
     a, b = head_on(g), head_on(g, dt_normal_speed=True)
-    assert np.array_equal(a.trace.to_numpy(), b.trace.to_numpy())
+    assert np.array_equal(a.trace.to_numpy(), b.trace.to_numpy(), equal_nan=True)  # min_gap NaN
 
 
 def spinning_dimer(omega: float, q: float = 1.0) -> ph.Agglomerate:
