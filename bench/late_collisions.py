@@ -37,20 +37,18 @@ import argparse
 import dataclasses
 import json
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import pyhybrid as ph
-from pyhybrid.config import parse_config
 from pyhybrid.errors import NoCollision
 from pyhybrid.kmc import DemBackend
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from population_cost import phase_steps  # noqa: E402
-from replay_collisions import draw_pairs, generate  # noqa: E402
+from replay_collisions import add_source_arguments, load_source  # noqa: E402
 
 PHASES = ("soft approach", "contact to t_r", "after t_r")
 #: gap classes of a trace row [d]; the last edge is the switch gap (set per run)
@@ -131,49 +129,23 @@ def _table(title: str, counts: dict[str, int]) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    ap.add_argument("population", nargs="?", help="population file (final state replayed)")
-    ap.add_argument("--collisions", type=int, default=30)
-    ap.add_argument("--min-particles", type=int, default=0,
-                    help="draw only among pairs of at least this many particles together")
+    add_source_arguments(ap, collisions=30, seed=7)
     ap.add_argument("--mode", default="fast", choices=("fast", "paper"))
     ap.add_argument("--trace-every", type=int, default=20,
                     help="resolved steps per trace row (the resolution of the counts)")
     ap.add_argument("--end-factor", type=float, default=None,
                     help="also run every collision with this end_factor and compare outcomes")
-    ap.add_argument("--seed", type=int, default=7, help="pair draw and collision seeds")
-    ap.add_argument("--quick", action="store_true", help="12 dimers to 2 yr, 4 collisions")
-    ap.add_argument("--json", help="write the record here")
     args = ap.parse_args(argv)
-    if args.collisions < 1:
-        ap.error(f"--collisions must be >= 1, got {args.collisions}")
     if args.trace_every < 1:
         ap.error(f"--trace-every must be >= 1, got {args.trace_every}")
     if args.end_factor is not None and not args.end_factor > 0:
         ap.error(f"--end-factor must be > 0, got {args.end_factor}")
-    if (args.population is None) != args.quick:
-        ap.error("give a population file or --quick (not both)")
-    with tempfile.TemporaryDirectory() as tmp:
-        path = (Path(args.population) if args.population
-                else generate(12, 2.0, 1.1, args.seed, Path(tmp) / "pop.h5"))  # fmt: skip
-        rec = ph.read_population(path)
-        config = parse_config(rec.config)
-        aggs = rec.final_state()
-    if args.quick:
-        args.collisions = 4
-    if len(aggs) < 2:
-        print(f"{path}: fewer than two agglomerates at the end; nothing to replay")
+    src = load_source(ap, args)
+    if src is None:
         return 1
-    try:
-        pairs = draw_pairs(aggs, config, args.collisions, np.random.default_rng(args.seed),
-                           args.min_particles)  # fmt: skip
-    except ValueError as err:
-        ap.error(str(err))
-    sizes = np.array([a.size for a in aggs])
-    print(f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
-          f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
-          + (f" among pairs of >= {args.min_particles} particles" if args.min_particles else "")
-          + f"; {args.mode} mode, a trace row every {args.trace_every} steps")  # fmt: skip
-    out = analyse(aggs, pairs, config.contact, args.mode, config.cross_section_extent,
+    config = src.config
+    print(f"{args.mode} mode, a trace row every {args.trace_every} resolved steps")
+    out = analyse(src.aggs, src.pairs, config.contact, args.mode, config.cross_section_extent,
                   args.seed, args.trace_every, args.end_factor)  # fmt: skip
     print(f"{out['ran_dem']} collisions ran the DEM, {out['resolved_steps']} resolved steps; "
           f"first contact after t_r in {out['contact_after_t_r']}")  # fmt: skip
@@ -189,8 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         Path(args.json).write_text(json.dumps({
             "command": " ".join(["bench/late_collisions.py", *(argv or sys.argv[1:])]),
             "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
-            "population": {"t_yr": rec.end_time_yr, "agglomerates": len(aggs),
-                           "mean_size": float(sizes.mean()), "largest": int(sizes.max())},
+            "population": src.summary(),
             **out}, indent=1))  # fmt: skip
     return 0
 

@@ -132,9 +132,10 @@ def generate(n_dimers: int, t_end_yr: float, charge: float, seed: int, out: Path
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+def add_source_arguments(ap: argparse.ArgumentParser, collisions: int, seed: int) -> None:
+    """The arguments that say which collisions are replayed (this script and
+    bench/late_collisions.py): a population file or --generate N T_YR (--quick: 12 dimers to
+    2 yr, 4 collisions), how many pairs among which sizes, their seed, and --json."""
     ap.add_argument("population", nargs="?", help="population file (final state replayed)")
     ap.add_argument(
         "--generate",
@@ -144,23 +145,35 @@ def main(argv: list[str] | None = None) -> int:
         help="evolve N dimers to T_YR yr first (fast mode)",
     )
     ap.add_argument("--charge", type=float, default=1.1, help="with --generate")
-    ap.add_argument("--collisions", type=int, default=40)
+    ap.add_argument("--collisions", type=int, default=collisions)
     ap.add_argument("--min-particles", type=int, default=0,
                     help="draw only among pairs of at least this many particles together "
                          "(the large collisions that dominate a late population's cost)")
-    ap.add_argument("--modes", nargs="+", default=["fast"], choices=MODES)
-    ap.add_argument(
-        "--set",
-        type=_override,
-        nargs="+",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="also run every mode with these ContactParams changed (same collisions)",
-    )
-    ap.add_argument("--seed", type=int, default=3, help="pair draw and collision seeds")
+    ap.add_argument("--seed", type=int, default=seed, help="pair draw and collision seeds")
     ap.add_argument("--quick", action="store_true", help="12 dimers to 2 yr, 4 collisions")
     ap.add_argument("--json", help="write the record here")
-    args = ap.parse_args(argv)
+
+
+@dataclasses.dataclass
+class Source:
+    """The replayed population's final state and the pairs drawn from it."""
+
+    path: Path
+    end_time_yr: float
+    config: ph.KMCConfig
+    aggs: list[Agglomerate]
+    pairs: list[tuple[int, int, float]]
+
+    def summary(self) -> dict[str, Any]:
+        sizes = np.array([a.size for a in self.aggs])
+        return {"t_yr": self.end_time_yr, "agglomerates": len(self.aggs),
+                "mean_size": float(sizes.mean()), "largest": int(sizes.max())}  # fmt: skip
+
+
+def load_source(ap: argparse.ArgumentParser, args: argparse.Namespace) -> Source | None:
+    """Check the arguments of :func:`add_source_arguments`, read (or generate) the population
+    and draw the pairs; print what was drawn.  None (after saying why) if fewer than two
+    agglomerates are left to collide."""
     if args.collisions < 1:
         ap.error(f"--collisions must be >= 1, got {args.collisions}")
     if args.quick:
@@ -176,22 +189,44 @@ def main(argv: list[str] | None = None) -> int:
         aggs = rec.final_state()
     if len(aggs) < 2:
         print(f"{path}: fewer than two agglomerates at the end; nothing to replay")
-        return 1
+        return None
     rng = np.random.default_rng(args.seed)
     try:
         pairs = draw_pairs(aggs, config, args.collisions, rng, args.min_particles)
     except ValueError as err:
         ap.error(str(err))
-    sizes = np.array([a.size for a in aggs])
+    src = Source(path, rec.end_time_yr, config, aggs, pairs)
+    pop = src.summary()
     print(
         f"pyhybrid {ph.__version__} core build {ph.core_build_hash()}; python "
         f"{platform.python_version()}; {platform.processor() or platform.machine()}"
     )
     print(
-        f"{path}: t = {rec.end_time_yr:g} yr, {len(aggs)} agglomerates, <M> = "
-        f"{sizes.mean():.1f}, largest {sizes.max()}; {len(pairs)} pairs by KMC rate"
+        f"{path}: t = {pop['t_yr']:g} yr, {pop['agglomerates']} agglomerates, <M> = "
+        f"{pop['mean_size']:.1f}, largest {pop['largest']}; {len(pairs)} pairs by KMC rate"
         + (f" among pairs of >= {args.min_particles} particles" if args.min_particles else "")
     )
+    return src
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    add_source_arguments(ap, collisions=40, seed=3)
+    ap.add_argument("--modes", nargs="+", default=["fast"], choices=MODES)
+    ap.add_argument(
+        "--set",
+        type=_override,
+        nargs="+",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="also run every mode with these ContactParams changed (same collisions)",
+    )
+    args = ap.parse_args(argv)
+    src = load_source(ap, args)
+    if src is None:
+        return 1
+    config, aggs, pairs = src.config, src.aggs, src.pairs
     settings = [("as stored", config.contact)]  # the file's contact parameters
     if args.set:
         try:
@@ -220,9 +255,7 @@ def main(argv: list[str] | None = None) -> int:
             "command": " ".join(["bench/replay_collisions.py", *(argv or sys.argv[1:])]),
             "date": _dt.datetime.now().isoformat(timespec="seconds"),
             "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
-            "population": {"t_yr": rec.end_time_yr, "agglomerates": len(aggs),
-                           "mean_size": float(sizes.mean()), "largest": int(sizes.max())},
-            "rows": rows}, indent=1))  # fmt: skip
+            "population": src.summary(), "rows": rows}, indent=1))  # fmt: skip
     return 0
 
 
