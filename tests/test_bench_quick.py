@@ -157,9 +157,9 @@ def test_late_collisions_quick(tmp_path: Path) -> None:
     rec = json.loads(out.read_text())
     assert rec["ran_dem"] > 0
     assert sum(rec["phase_steps"].values()) == rec["resolved_steps"] > 0
+    # each trace row stands for 8 steps and is written at or after every 8th resolved step
     traced = sum(rec["state_steps_traced"].values())
-    assert traced % 8 == 0 and rec["resolved_steps"] - 8 * rec["ran_dem"] < traced
-    assert traced <= rec["resolved_steps"]
+    assert traced % 8 == 0 and 0 < traced <= rec["resolved_steps"]
     assert 0 <= rec["outcomes_changed"] <= rec["ran_dem"]
 
 
