@@ -11,7 +11,14 @@ Wilcoxon p-value and the per-collision agreement rate, on all collisions and sep
 those where the bodies touch and on the pass-bys, and the wall-time ratios per size class,
 all measured in this one run.
 
+With ``--population POP.h5`` the collisions are drawn instead from the final state of a
+grown population by KMC rate (``replay_collisions.draw_pairs``; ``--min-particles`` for the
+large ones), which is where the late stages of a run spend their time; ``--modes`` picks the
+modes to run (paper mode without freezing is slow for large agglomerates).
+
     python bench/equivalence.py --collisions 300 --max-size 100 --json equivalence.json
+    python bench/equivalence.py --population POP.h5 --min-particles 100 --collisions 200 \
+        --modes paper fast_default fast_dt3
 """
 
 from __future__ import annotations
@@ -22,11 +29,19 @@ import platform
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 import pyhybrid as ph
-from pyhybrid.validation import compare, grow_library
+from pyhybrid.config import parse_config
+from pyhybrid.validation import compare, compare_pairs, grow_library
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from replay_collisions import draw_pairs  # noqa: E402
+
+MODE_NAMES = ("paper", "no_freezing", "fast", "fast_normal_dt", "fast_gap", "fast_gap_normal_dt",
+              "fast_default", "fast_dt3")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,17 +52,37 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-size", type=int, default=100, help="largest library agglomerate")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--q", type=float, default=1.0, help="charge factor")
+    ap.add_argument("--population", type=Path,
+                    help="draw the collisions from this population file's final state instead")
+    ap.add_argument("--min-particles", type=int, default=0,
+                    help="with --population: only pairs of at least this many particles")
+    ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
+                    default=[m for m in MODE_NAMES if m != "fast_dt3"],
+                    help="modes to run; paper mode (the reference) is always among them")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
+    if args.collisions < 1:
+        ap.error(f"--collisions must be >= 1, got {args.collisions}")
 
     warnings.filterwarnings("ignore", message="ks_2samp: Exact calculation unsuccessful")
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
-    library = grow_library(rng, args.max_size, args.q)
+    if args.population:
+        rec = ph.read_population(args.population)
+        library = rec.final_state()
+        try:
+            pairs = draw_pairs(library, parse_config(rec.config), args.collisions, rng,
+                               args.min_particles)  # fmt: skip
+        except ValueError as err:
+            ap.error(str(err))
+        source = f"{args.population}: t = {rec.end_time_yr:g} yr"
+    else:
+        library = grow_library(rng, args.max_size, args.q)
+        source = f"library built in {time.perf_counter() - t0:.0f} s"
     sizes = np.array([x.size for x in library])
     print(
-        f"library: {len(library)} agglomerates, sizes 1..{sizes.max()} "
-        f"(median {np.median(sizes):.0f}), built in {time.perf_counter() - t0:.0f} s",
+        f"{len(library)} agglomerates, sizes 1..{sizes.max()} (median {np.median(sizes):.0f}); "
+        + source,
         flush=True,
     )
     p = ph.ContactParams()
@@ -68,7 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting,
         # rigid after t_r beyond the switch gap)
         "fast_default": ("fast", p),
+        # the step rule x 3, not adopted (README "Collision modes")
+        "fast_dt3": ("fast", ph.ContactParams(fast_dt_factor=3.0)),
     }
+    modes = {m: modes[m] for m in MODE_NAMES if m == "paper" or m in args.modes}
 
     def progress(k: int) -> None:
         if k % 10 == 0:
@@ -76,7 +114,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"  {k}/{args.collisions} collisions, {time.perf_counter() - t0:.0f} s", flush=True
             )
 
-    cmp = compare(library, args.collisions, rng, modes, progress)
+    if args.population:
+        cmp = compare_pairs(library, pairs, modes, args.seed, progress)
+    else:
+        cmp = compare(library, args.collisions, rng, modes, progress)
     edges = [2, 11, 31, 101]
     report = {
         "machine": {
@@ -85,9 +126,13 @@ def main(argv: list[str] | None = None) -> int:
             "numpy": np.__version__,
             "core_build_hash": ph.core_build_hash(),
         },
-        "args": vars(args),
+        "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
         "library_sizes": sizes.tolist(),
         "pair_sizes": cmp.sizes,
+        # per collision and mode, to pool runs: fragment sizes, energy dissipated, touched
+        "collisions": {m: {"fragments": cmp.outcomes[m], "energy_dissipated": cmp.dissipated[m],
+                           "touched": cmp.touched[m], "wall_s": cmp.wall[m]}
+                       for m in modes},  # fmt: skip
     }
     # "contact": the bodies touched in both modes; "no_contact": in neither (pass-bys)
     subsets = ("all", "contact", "no_contact")
@@ -108,10 +153,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"{t['energy_dissipated_ks_p']:11.3g} {t['energy_dissipated_wilcoxon_p']:10.3g} "
                 f"{t['energy_dissipated_mean_a']:10.4f} {t['energy_dissipated_rel_diff']:+9.3f}"
             )
-    for a, b in [("paper", m) for m in others if m != "no_freezing"] + [
-        ("no_freezing", "paper"),
-        ("no_freezing", "fast"),
-    ]:
+    ratios = [("paper", m) for m in others if m != "no_freezing"]
+    if "no_freezing" in modes:
+        ratios += [("no_freezing", "paper")] + [("no_freezing", "fast")] * ("fast" in modes)
+    for a, b in ratios:
         print(
             f"\n{'N total':>12s} {'subset':>10s} {'coll':>5s} {a + ' s':>14s} {b + ' s':>16s} "
             f"{'ratio':>8s}"

@@ -183,6 +183,31 @@ class Comparison:
 ModeSpec = dict[str, tuple[str, ContactParams]]
 
 
+def _collide_in_every_mode(cmp: Comparison, a: Agglomerate, b: Agglomerate, v: float,
+                           seed: int | Sequence[int], modes: ModeSpec) -> bool:  # fmt: skip
+    """One collision in every mode of ``modes``, each with a generator seeded ``seed`` (the
+    same impact parameter and orientations); False if the pair cannot collide."""
+    results = {}
+    try:
+        for name, (mode, params) in modes.items():
+            t0 = time.perf_counter()
+            r = collide(a, b, v, rng=np.random.default_rng(seed), mode=mode, params=params)
+            results[name] = (r, time.perf_counter() - t0)
+    except NoCollision:
+        return False
+    cmp.sizes.append((a.size, b.size))
+    for name, (r, wall) in results.items():
+        cmp.add(
+            name,
+            [f.size for f in r.fragments],
+            r.stats["energy_dissipated"],
+            wall,
+            r.stats["steps"] + r.stats["rigid_steps"],
+            not math.isnan(r.stats["first_contact_time"]),
+        )
+    return True
+
+
 def compare(
     library: Sequence[Agglomerate],
     n: int,
@@ -199,26 +224,28 @@ def compare(
         i, j = rng.choice(len(library), size=2, replace=False)
         a, b = library[i], library[j]
         seed = int(rng.integers(2**63))
-        v = pair_speed(a, b)
-        results = {}
-        try:
-            for name, (mode, params) in modes.items():
-                t0 = time.perf_counter()
-                r = collide(a, b, v, rng=np.random.default_rng(seed), mode=mode, params=params)
-                results[name] = (r, time.perf_counter() - t0)
-        except NoCollision:
+        if not _collide_in_every_mode(cmp, a, b, pair_speed(a, b), seed, modes):
             continue
-        cmp.sizes.append((a.size, b.size))
-        for name, (r, wall) in results.items():
-            cmp.add(
-                name,
-                [f.size for f in r.fragments],
-                r.stats["energy_dissipated"],
-                wall,
-                r.stats["steps"] + r.stats["rigid_steps"],
-                not math.isnan(r.stats["first_contact_time"]),
-            )
         done += 1
         if progress:
             progress(done)
+    return cmp
+
+
+def compare_pairs(
+    aggs: Sequence[Agglomerate],
+    pairs: Sequence[tuple[int, int, float]],
+    modes: ModeSpec,
+    seed: int,
+    progress: Callable[[int], None] | None = None,
+) -> Comparison:
+    """Run the given collisions (i, j, v [d/tau]) between ``aggs`` in every mode of
+    ``modes``, for instance pairs drawn by KMC rate from a grown population; collision c
+    uses the generator seeded (seed, c) in every mode.  Pairs that cannot collide are
+    left out."""
+    cmp = Comparison(tuple(modes))
+    for c, (i, j, v) in enumerate(pairs):
+        _collide_in_every_mode(cmp, aggs[i], aggs[j], v, [seed, c], modes)
+        if progress:
+            progress(c + 1)
     return cmp

@@ -163,6 +163,22 @@ def test_late_collisions_quick(tmp_path: Path) -> None:
     assert 0 <= rec["outcomes_changed"] <= rec["ran_dem"]
 
 
+def test_equivalence_on_a_population_quick(tmp_path: Path) -> None:
+    """equivalence.py --population draws its collisions from a population file and records
+    every collision of every mode it was asked for (paper mode always)."""
+    mod = runpy.run_path(str(BENCH / "replay_collisions.py"), run_name="replay_collisions")
+    pop = mod["generate"](12, 2.0, 1.1, 3, tmp_path / "pop.h5")
+    out = tmp_path / "eq.json"
+    _run("equivalence.py", "--population", str(pop), "--collisions", "3", "--modes",
+         "fast_default", "--json", str(out))  # fmt: skip
+    rec = json.loads(out.read_text())
+    assert set(rec["collisions"]) == {"paper", "fast_default"}
+    n = len(rec["pair_sizes"])
+    assert 0 < n <= 3
+    assert all(len(rec["collisions"][m]["fragments"]) == n for m in rec["collisions"])
+    assert rec["paper_vs_fast_default"]["all"]["collisions"] == n
+
+
 def test_late_collisions_state_classes() -> None:
     mod = runpy.run_path(str(BENCH / "late_collisions.py"), run_name="late_collisions")
     idx, states = mod["state_index"], mod["STATES"]

@@ -72,3 +72,24 @@ def test_the_sample_spans_sizes_and_outcomes(comparison) -> None:
     assert sizes.max() >= 6 and sizes.min() == 2
     n_frag = comparison.n_fragments("paper")
     assert (n_frag == 1).any() and (n_frag > 1).any()  # mergers and bounces or misses
+
+
+def test_compare_pairs_runs_the_given_pairs_with_their_own_seeds() -> None:
+    """compare_pairs (bench/equivalence.py --population): the given pairs in every mode,
+    collision c seeded (seed, c) in every mode, so a mode listed twice agrees exactly and a
+    pair that cannot collide (a like-charged monomer pair far below its barrier) is left out."""
+    from pyhybrid.validation import compare_pairs
+
+    aggs = [ph.dimer(1.0), ph.dimer(1.0), ph.monomer(1.0), ph.monomer(1.0)]
+    pairs = [(0, 1, 1.111), (2, 3, 1e-3), (0, 2, 1.2)]
+    modes = {"paper": ("paper", ph.ContactParams()), "again": ("paper", ph.ContactParams()),
+             "fast": ("fast", ph.ContactParams())}  # fmt: skip
+    seen: list[int] = []
+    cmp = compare_pairs(aggs, pairs, modes, seed=3, progress=seen.append)
+    assert seen == [1, 2, 3]
+    assert cmp.sizes == [(2, 2), (2, 1)]
+    assert cmp.outcomes["paper"] == cmp.outcomes["again"]
+    assert cmp.dissipated["paper"] == cmp.dissipated["again"]
+    # the seed of collision c is (seed, c): the same as a lone run of that pair
+    lone = ph.collide(aggs[0], aggs[2], 1.2, rng=np.random.default_rng([3, 2]), mode="fast")
+    assert cmp.outcomes["fast"][1] == sorted((f.size for f in lone.fragments), reverse=True)
