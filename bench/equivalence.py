@@ -35,7 +35,7 @@ import numpy as np
 
 import pyhybrid as ph
 from pyhybrid.config import parse_config
-from pyhybrid.validation import compare, compare_pairs, grow_library
+from pyhybrid.validation import Comparison, compare, compare_pairs, grow_library
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from replay_collisions import draw_pairs  # noqa: E402
@@ -44,47 +44,8 @@ MODE_NAMES = ("paper", "no_freezing", "fast", "fast_normal_dt", "fast_gap", "fas
               "fast_default", "fast_dt3")  # fmt: skip
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    ap.add_argument("--collisions", type=int, default=300)
-    ap.add_argument("--max-size", type=int, default=100, help="largest library agglomerate")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--q", type=float, default=1.0, help="charge factor")
-    ap.add_argument("--population", type=Path,
-                    help="draw the collisions from this population file's final state instead")
-    ap.add_argument("--min-particles", type=int, default=0,
-                    help="with --population: only pairs of at least this many particles")
-    ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
-                    default=[m for m in MODE_NAMES if m != "fast_dt3"],
-                    help="modes to run; paper mode (the reference) is always among them")
-    ap.add_argument("--json", help="write the results here")
-    args = ap.parse_args(argv)
-    if args.collisions < 1:
-        ap.error(f"--collisions must be >= 1, got {args.collisions}")
-
-    warnings.filterwarnings("ignore", message="ks_2samp: Exact calculation unsuccessful")
-    rng = np.random.default_rng(args.seed)
-    t0 = time.perf_counter()
-    if args.population:
-        rec = ph.read_population(args.population)
-        library = rec.final_state()
-        try:
-            pairs = draw_pairs(library, parse_config(rec.config), args.collisions, rng,
-                               args.min_particles)  # fmt: skip
-        except ValueError as err:
-            ap.error(str(err))
-        source = f"{args.population}: t = {rec.end_time_yr:g} yr"
-    else:
-        library = grow_library(rng, args.max_size, args.q)
-        source = f"library built in {time.perf_counter() - t0:.0f} s"
-    sizes = np.array([x.size for x in library])
-    print(
-        f"{len(library)} agglomerates, sizes 1..{sizes.max()} (median {np.median(sizes):.0f}); "
-        + source,
-        flush=True,
-    )
+def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:
+    """The collision modes compared, paper mode (the reference) always among them."""
     p = ph.ContactParams()
     # the paper's midpoint step, and the resolved departure after t_r down to the refreeze gap
     paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
@@ -106,34 +67,38 @@ def main(argv: list[str] | None = None) -> int:
         # the step rule x 3, not adopted (README "Collision modes")
         "fast_dt3": ("fast", ph.ContactParams(fast_dt_factor=3.0)),
     }
-    modes = {m: modes[m] for m in MODE_NAMES if m == "paper" or m in args.modes}
+    return {m: modes[m] for m in MODE_NAMES if m == "paper" or m in names}
 
-    def progress(k: int) -> None:
-        if k % 10 == 0:
-            print(
-                f"  {k}/{args.collisions} collisions, {time.perf_counter() - t0:.0f} s", flush=True
-            )
 
-    if args.population:
-        cmp = compare_pairs(library, pairs, modes, args.seed, progress)
-    else:
-        cmp = compare(library, args.collisions, rng, modes, progress)
+def pooled(paths: list[Path]) -> Comparison:
+    """The collisions recorded in the ``--json`` files of earlier runs, in one Comparison;
+    every file must hold the same modes."""
+    cmp: Comparison | None = None
+    for path in paths:
+        rec = json.loads(path.read_text())
+        if "collisions" not in rec:
+            raise ValueError(f"{path} has no per-collision records")
+        cols = rec["collisions"]
+        if cmp is None:
+            cmp = Comparison(tuple(cols))
+        elif set(cols) != set(cmp.modes):
+            raise ValueError(f"{path} holds the modes {sorted(cols)}, not {sorted(cmp.modes)}")
+        cmp.sizes += [(int(a), int(b)) for a, b in rec["pair_sizes"]]
+        for m, c in cols.items():
+            steps = c.get("steps", [-1] * len(c["fragments"]))  # -1: not recorded
+            for k, frags in enumerate(c["fragments"]):
+                cmp.add(m, frags, c["energy_dissipated"][k], c["wall_s"][k], steps[k],
+                        c["touched"][k])  # fmt: skip
+    if cmp is None:
+        raise ValueError("no file to pool")
+    return cmp
+
+
+def report_comparison(cmp: Comparison, report: dict, json_path: str | None) -> None:
+    """Print (and with ``json_path`` write) the tests of every mode against paper mode and
+    the wall-time ratios per size class."""
+    modes = list(cmp.modes)
     edges = [2, 11, 31, 101]
-    report = {
-        "machine": {
-            "platform": platform.platform(),
-            "python": sys.version.split()[0],
-            "numpy": np.__version__,
-            "core_build_hash": ph.core_build_hash(),
-        },
-        "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
-        "library_sizes": sizes.tolist(),
-        "pair_sizes": cmp.sizes,
-        # per collision and mode, to pool runs: fragment sizes, energy dissipated, touched
-        "collisions": {m: {"fragments": cmp.outcomes[m], "energy_dissipated": cmp.dissipated[m],
-                           "touched": cmp.touched[m], "wall_s": cmp.wall[m]}
-                       for m in modes},  # fmt: skip
-    }
     # "contact": the bodies touched in both modes; "no_contact": in neither (pass-bys)
     subsets = ("all", "contact", "no_contact")
     print(
@@ -172,9 +137,87 @@ def main(argv: list[str] | None = None) -> int:
         total = sum(cmp.wall[a]) / sum(cmp.wall[b])
         report[f"wall_ratio_{a}_over_{b}_total"] = total
         print(f"all: {a}/{b} wall-time ratio {total:.2f}")
-    if args.json:
-        with open(args.json, "w") as fh:
+    if json_path:
+        with open(json_path, "w") as fh:
             json.dump(report, fh, indent=1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--collisions", type=int, default=300)
+    ap.add_argument("--max-size", type=int, default=100, help="largest library agglomerate")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--q", type=float, default=1.0, help="charge factor")
+    ap.add_argument("--population", type=Path,
+                    help="draw the collisions from this population file's final state instead")
+    ap.add_argument("--min-particles", type=int, default=0,
+                    help="with --population: only pairs of at least this many particles")
+    ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
+                    default=[m for m in MODE_NAMES if m != "fast_dt3"],
+                    help="modes to run; paper mode (the reference) is always among them")
+    ap.add_argument("--pool", type=Path, nargs="+",
+                    help="compare the collisions recorded in these --json files of earlier "
+                         "runs instead of running any")  # fmt: skip
+    ap.add_argument("--json", help="write the results here")
+    args = ap.parse_args(argv)
+    if args.collisions < 1:
+        ap.error(f"--collisions must be >= 1, got {args.collisions}")
+
+    warnings.filterwarnings("ignore", message="ks_2samp: Exact calculation unsuccessful")
+    machine = {"platform": platform.platform(), "python": sys.version.split()[0],
+               "numpy": np.__version__, "core_build_hash": ph.core_build_hash()}  # fmt: skip
+    if args.pool:
+        try:
+            cmp = pooled(args.pool)
+        except (OSError, ValueError, KeyError) as err:
+            ap.error(f"--pool: {err}")
+        print(f"{len(cmp.sizes)} collisions pooled from {len(args.pool)} runs")
+        report_comparison(cmp, {"machine": machine, "pooled": [str(x) for x in args.pool],
+                                "pair_sizes": cmp.sizes}, args.json)  # fmt: skip
+        return 0
+
+    rng = np.random.default_rng(args.seed)
+    t0 = time.perf_counter()
+    pairs: list[tuple[int, int, float]] = []
+    if args.population:
+        rec = ph.read_population(args.population)
+        library = rec.final_state()
+        try:
+            pairs = draw_pairs(library, parse_config(rec.config), args.collisions, rng,
+                               args.min_particles)  # fmt: skip
+        except ValueError as err:
+            ap.error(str(err))
+        source = f"{args.population}: t = {rec.end_time_yr:g} yr"
+    else:
+        library = grow_library(rng, args.max_size, args.q)
+        source = f"library built in {time.perf_counter() - t0:.0f} s"
+    sizes = np.array([x.size for x in library])
+    print(f"{len(library)} agglomerates, sizes 1..{sizes.max()} (median {np.median(sizes):.0f}); "
+          f"{source}", flush=True)  # fmt: skip
+    modes = chosen_modes(args.modes)
+
+    def progress(k: int) -> None:
+        if k % 10 == 0:
+            print(
+                f"  {k}/{args.collisions} collisions, {time.perf_counter() - t0:.0f} s", flush=True
+            )
+
+    cmp = (compare_pairs(library, pairs, modes, args.seed, progress) if args.population
+           else compare(library, args.collisions, rng, modes, progress))  # fmt: skip
+    report = {
+        "machine": machine,
+        "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
+        "library_sizes": sizes.tolist(),
+        "pair_sizes": cmp.sizes,
+        # per collision and mode, to pool runs (--pool)
+        "collisions": {m: {"fragments": cmp.outcomes[m], "energy_dissipated": cmp.dissipated[m],
+                           "touched": cmp.touched[m], "wall_s": cmp.wall[m],
+                           "steps": cmp.steps[m]}
+                       for m in modes},  # fmt: skip
+    }
+    report_comparison(cmp, report, args.json)
     return 0
 
 

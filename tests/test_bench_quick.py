@@ -177,6 +177,12 @@ def test_equivalence_on_a_population_quick(tmp_path: Path) -> None:
     assert 0 < n <= 3
     assert all(len(rec["collisions"][m]["fragments"]) == n for m in rec["collisions"])
     assert rec["paper_vs_fast_default"]["all"]["collisions"] == n
+    # --pool compares the recorded collisions of several runs as one sample
+    both = tmp_path / "pooled.json"
+    _run("equivalence.py", "--pool", str(out), str(out), "--json", str(both))
+    twice = json.loads(both.read_text())["paper_vs_fast_default"]
+    assert twice["all"]["collisions"] == 2 * n
+    assert twice["all"]["agreement"] == rec["paper_vs_fast_default"]["all"]["agreement"]
 
 
 def test_late_collisions_state_classes() -> None:
