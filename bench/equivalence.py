@@ -17,8 +17,8 @@ large ones), which is where the late stages of a run spend their time; ``--modes
 modes to run (paper mode without freezing is slow for large agglomerates).
 
     python bench/equivalence.py --collisions 300 --max-size 100 --json equivalence.json
-    python bench/equivalence.py --population POP.h5 --min-particles 100 --collisions 200 \
-        --modes paper fast_default fast_dt3
+    python bench/equivalence.py --population POP.h5 --min-particles 100 --modes fast_default
+    python bench/equivalence.py --pool run1.json run2.json
 """
 
 from __future__ import annotations
@@ -40,12 +40,9 @@ from pyhybrid.validation import Comparison, compare, compare_pairs, grow_library
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from replay_collisions import draw_pairs  # noqa: E402
 
-MODE_NAMES = ("paper", "no_freezing", "fast", "fast_normal_dt", "fast_gap", "fast_gap_normal_dt",
-              "fast_default", "fast_dt3")  # fmt: skip
 
-
-def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:
-    """The collision modes compared, paper mode (the reference) always among them."""
+def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
+    """Every collision mode this study can compare: name -> (collide mode, parameters)."""
     p = ph.ContactParams()
     # the paper's midpoint step, and the resolved departure after t_r down to the refreeze gap
     paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
@@ -67,7 +64,16 @@ def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:
         # the step rule x 3, not adopted (README "Collision modes")
         "fast_dt3": ("fast", ph.ContactParams(fast_dt_factor=3.0)),
     }
-    return {m: modes[m] for m in MODE_NAMES if m == "paper" or m in names}
+    return modes
+
+
+MODE_NAMES = tuple(all_modes())
+
+
+def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:
+    """The modes of ``names`` in their order in :func:`all_modes`, paper mode (the
+    reference) always among them."""
+    return {m: spec for m, spec in all_modes().items() if m == "paper" or m in names}
 
 
 def pooled(paths: list[Path]) -> Comparison:

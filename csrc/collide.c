@@ -194,8 +194,9 @@ static void trace_row(hyb_ws *w, const hyb_params *p, const hyb_setup *s,
     }
     row[12] = touching;
     row[13] = dt;
-    /* the state of the fragments (hyb_fragments ran on this state): diagnostics only, the
-     * scratch of the temperatures is not read by any decision after the trace */
+    /* the state of the fragments (physics.md sections 6-7; hyb_fragments ran on this state):
+     * diagnostics only, the scratch of the temperatures is not read by any decision after
+     * the trace */
     double *tmax = w->fscratch + 15 * (size_t)n;
     hyb_fragments_temperatures(w, tmax);
     row[14] = w->nfrag;

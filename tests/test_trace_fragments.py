@@ -19,12 +19,11 @@ I_P = 0.1  # moment of inertia of a particle (mass 1, diameter 1)
 def temperature(a: ph.Agglomerate) -> float:
     """Largest particle kinetic energy (translational + rotational) in the agglomerate's
     co-moving, co-rotating frame (section 6): Omega = I^-1 L about the CoM."""
-    s = a.positions - a.positions.mean(axis=0)
+    s = a.positions  # stored relative to the CoM
     v = a.velocities - a.velocities.mean(axis=0)
     w = a.angular_velocities
     L = np.cross(s, v).sum(axis=0) + I_P * w.sum(axis=0)
-    inertia = ((s * s).sum() + I_P * len(s)) * np.eye(3) - s.T @ s
-    omega = np.linalg.solve(inertia, L)
+    omega = np.linalg.solve(a.inertia, L)  # about the CoM, with the spheres' own inertia
     dv = v - np.cross(omega, s)
     dw = w - omega
     return float((0.5 * (dv * dv).sum(axis=1) + 0.5 * I_P * (dw * dw).sum(axis=1)).max())
