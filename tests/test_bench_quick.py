@@ -313,3 +313,49 @@ def test_population_profile_adds_up(tmp_path: Path) -> None:
     assert sum(r["steps"] for r in p["by_size"]) == late["steps"].sum()
     _run("population_profile.py", str(pop), "--times", "1", "--json", str(tmp_path / "p.json"))
     assert json.loads((tmp_path / "p.json").read_text())["events"] == len(events)
+
+
+def test_late_branches_quick(tmp_path: Path) -> None:
+    """late_branches.py runs every branch of every variant and compares them with
+    compare_ensembles' protocol over the window; a rerun adds nothing."""
+    out = tmp_path / "br.json"
+    _run("late_branches.py", "run", str(tmp_path / "br"), "--quick", "--json", str(out))
+    rec = json.loads(out.read_text())["variants"]["fast_dt3"]
+    assert rec["charges"]["q~1.1"]["populations"] == 2 and rec["n_tests"] > 0
+    obs = rec["charges"]["q~1.1"]["observables"]
+    # default times: quarters of the window 2-3 yr, not of [0, 3 yr]
+    assert {"mean_size@2.25", "mean_size@3", "n_agglomerates@3", "top_ups"} <= set(obs)
+    files = sorted((tmp_path / "br").glob("*/q~1.1/pop~*.h5"))
+    assert len(files) == 4
+    stamp = [f.stat().st_mtime_ns for f in files]
+    _run("late_branches.py", "run", str(tmp_path / "br"), "--quick")
+    assert [f.stat().st_mtime_ns for f in files] == stamp
+
+
+def test_late_branch_continues_the_start_state(tmp_path: Path) -> None:
+    """A branch starts from the start file's final state at its end time (sizes, number of
+    particles, N_A,init of the config for the top-ups) and is reproducible bitwise."""
+    mod = runpy.run_path(str(BENCH / "late_branches.py"), run_name="late_branches")
+    start = mod["generate"](12, 2.0, 1.1, 1, tmp_path / "start.h5")
+    s = ph.read_population(start)
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    for out in (a, b):
+        mod["branch"](start, "fast_slider2", 3, 7, 2.0, 4, out)
+    ra, rb = ph.read_population(a), ph.read_population(b)
+    assert ra.attrs["branch_start_yr"] == s.end_time_yr == 2.0
+    assert ra.end_time_yr == pytest.approx(4.0)
+    np.testing.assert_array_equal(ra.sizes_at(2.0), s.sizes_at(2.0))
+    t_ev = ra.events["time_yr"].to_numpy()
+    assert t_ev.size > 0 and np.all(t_ev > 2.0)
+    n_start = int(s.sizes_at(2.0).sum())
+    assert int(ra.sizes_at(4.0).sum()) == n_start * 2 ** int(ra.attrs["n_top_ups"])
+    # top-ups exactly when N_A after an event falls to N_A,init / 2 = 6 (the config's
+    # n_dimers), not half the branch's starting N_A
+    tops = ra.events["topped_up"].to_numpy()
+    for k, t in enumerate(t_ev):
+        n_after = ra.sizes_at(float(t)).size // 2 ** int(tops[k])
+        assert (n_after <= 6) == (tops[k] > 0), (k, n_after, tops[k])
+    wall = list(ph.io.WALL_CLOCK_COLUMNS)
+    assert ra.events.drop(columns=wall).equals(rb.events.drop(columns=wall))
+    for x, y in zip(ra.final_state(), rb.final_state(), strict=True):
+        np.testing.assert_array_equal(x.positions, y.positions)
