@@ -17,7 +17,11 @@ and counts the resolved steps:
   DEM), or by more than the switch gap (where quiet fragments may be rigid).
 
 Quiet fragments beyond the switch gap are the only resolved steps that a freezing rule could
-still take away; hot ones are the relaxation that the end rule waits for.
+still take away; hot ones are the relaxation that the end rule waits for.  For every state
+it also gives the share of the particle-steps in fragments that are quiet (trace column
+``n_hot``) and of the particle pairs among them: where hot and quiet fragments are beyond the
+switch gap together, this bounds what making only the quiet ones rigid could save (their
+particles' contact work, and the all-pairs Coulomb sums among them).
 
 With ``--end-factor F`` every collision runs once more with ``end_factor`` = F (the same
 random numbers) and the outcomes (sorted fragment sizes) are compared: the end of these
@@ -83,6 +87,9 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
                          cross_section_extent) if end_factor else None)  # fmt: skip
     phases = np.zeros(len(PHASES), np.int64)
     states = np.zeros(len(STATES), np.int64)
+    # per state: particle-steps, those of particles in quiet fragments, and the same for
+    # particle pairs (N^2 and n_quiet^2 per step: the all-pairs Coulomb work)
+    work = np.zeros((len(STATES), 4))
     ran = resolved = changed = late_contact = 0
     examples: list[str] = []
     for c, (i, j, v) in enumerate(pairs):
@@ -99,9 +106,12 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
         phases += phase_steps(rows.t.to_numpy(), steps, trace_every,
                               float(s["first_contact_time"]), float(s["recede_time"]),
                               float(s["simulated_time"]))  # fmt: skip
-        for nf, t_max, gap in zip(rows.n_fragments, rows.T_max, rows.min_gap, strict=True):
-            states[state_index(nf, t_max, gap, contact.temperature, contact.switch_gap)] += (
-                trace_every)
+        n = aggs[i].size + aggs[j].size
+        for nf, t_max, gap, hot in zip(rows.n_fragments, rows.T_max, rows.min_gap, rows.n_hot,
+                                       strict=True):  # fmt: skip
+            k = state_index(nf, t_max, gap, contact.temperature, contact.switch_gap)
+            states[k] += trace_every
+            work[k] += trace_every * np.array([n, n - hot, n * n, (n - hot) ** 2])
         late_contact += bool(s["first_contact_time"] > s["recede_time"])
         if longer is not None:
             again = longer.run(aggs[i], aggs[j], v, np.random.default_rng([seed, c]))
@@ -113,17 +123,26 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
     return {"ran_dem": ran, "resolved_steps": resolved,
             "phase_steps": dict(zip(PHASES, phases.tolist(), strict=True)),
             "state_steps_traced": dict(zip(STATES, states.tolist(), strict=True)),
+            "quiet_share_traced": {name: {"particles": w[1] / w[0] if w[0] else None,
+                                          "pairs": w[3] / w[2] if w[2] else None}
+                                   for name, w in zip(STATES, work, strict=True)},
             "contact_after_t_r": late_contact,
             "end_factor": end_factor, "outcomes_changed": changed if end_factor else None,
             "changed_examples": examples}  # fmt: skip
 
 
-def _table(title: str, counts: dict[str, int]) -> None:
+def _table(title: str, counts: dict[str, int],
+           quiet: dict[str, dict[str, float | None]] | None = None) -> None:  # fmt: skip
     total = sum(counts.values())
-    print(f"\n{title} | steps | share")
-    print("---|---|---")
+    extra = " | particles in quiet fragments | pairs among them" if quiet else ""
+    print(f"\n{title} | steps | share{extra}")
+    print("---|---|---" + ("|---|---" if quiet else ""))
     for k, n in counts.items():
-        print(f"{k} | {n} | {100 * n / total if total else 0:.1f} %")
+        row = f"{k} | {n} | {100 * n / total if total else 0:.1f} %"
+        if quiet:
+            row += "".join(f" | {100 * v:.1f} %" if v is not None else " | -"
+                           for v in quiet[k].values())  # fmt: skip
+        print(row)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -151,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
           f"first contact after t_r in {out['contact_after_t_r']}")  # fmt: skip
     _table("phase", out["phase_steps"])
     _table(f"state at the trace rows (freezing temperature {config.contact.temperature:g}, "
-           f"switch gap {config.contact.switch_gap:g} d)", out["state_steps_traced"])  # fmt: skip
+           f"switch gap {config.contact.switch_gap:g} d)", out["state_steps_traced"],
+           out["quiet_share_traced"])  # fmt: skip
     if args.end_factor:
         print(f"\nend_factor {args.end_factor:g} against {config.contact.end_factor:g}: "
               f"{out['outcomes_changed']} of {out['ran_dem']} outcomes changed")

@@ -200,9 +200,11 @@ static void trace_row(hyb_ws *w, const hyb_params *p, const hyb_setup *s,
     double *tmax = w->fscratch + 15 * (size_t)n;
     hyb_fragments_temperatures(w, tmax);
     row[14] = w->nfrag;
-    row[15] = 0.0;
-    for (int f = 0; f < w->nfrag; f++)
+    row[15] = row[17] = 0.0;
+    for (int f = 0; f < w->nfrag; f++) {
         if (tmax[f] > row[15]) row[15] = tmax[f];
+        if (!(tmax[f] < p->temperature)) row[17] += w->frag[7 * f]; /* its particles */
+    }
     row[16] = w->nfrag > 1 ? hyb_fragments_min_gap(w) : NAN;
     if (s->trace_pos) { /* positions of this row, written into the caller's buffer */
         double *x = s->trace_pos + (size_t)out->n_trace * 3 * (size_t)n;

@@ -22,7 +22,7 @@ extern "C" {
 #define HYB_MSG_LEN 256
 #define HYB_SPRING_LEN 7 /* xi_t (3), xi_r (3), xi_s (1): physics.md section 3 */
 #define HYB_N_ENERGY 5   /* translational, rotational, Hertz elastic, springs, Coulomb */
-#define HYB_TRACE_COLS 17
+#define HYB_TRACE_COLS 18
 
 typedef enum {
     HYB_OK = 0,
@@ -121,8 +121,9 @@ typedef struct {
 /* Trace columns: t, E_trans, E_rot, E_hertz, E_spring, E_coulomb, P (3), L (3),
  * number of touching pairs, dt, number of fragments, the largest fragment temperature (the
  * largest particle kinetic energy in its fragment's co-moving, co-rotating frame: the
- * quantity of the freezing and end criteria, physics.md sections 6-7) and the smallest gap
- * between particles of different fragments [d] (NaN for one fragment). */
+ * quantity of the freezing and end criteria, physics.md sections 6-7), the smallest gap
+ * between particles of different fragments [d] (NaN for one fragment) and the number of
+ * particles in fragments that are not quiet (temperature >= the freezing temperature). */
 
 /* Outputs; the caller allocates n_a + n_b rows for the per-particle arrays and
  * contact_capacity rows for pairs / springs. */

@@ -48,6 +48,7 @@ TRACE_COLUMNS = (
     "n_fragments",
     "T_max",
     "min_gap",
+    "n_hot",
 )
 if len(TRACE_COLUMNS) != lib.HYB_TRACE_COLS:  # the names must follow csrc/hyb.h
     raise ImportError(f"trace columns {len(TRACE_COLUMNS)} != HYB_TRACE_COLS {lib.HYB_TRACE_COLS}")

@@ -161,6 +161,16 @@ def test_late_collisions_quick(tmp_path: Path) -> None:
     traced = sum(rec["state_steps_traced"].values())
     assert traced % 8 == 0 and 0 < traced <= rec["resolved_steps"]
     assert 0 <= rec["outcomes_changed"] <= rec["ran_dem"]
+    # quiet rows have every particle in quiet fragments, one hot fragment none
+    for state, share in rec["quiet_share_traced"].items():
+        if rec["state_steps_traced"][state] == 0:
+            assert share == {"particles": None, "pairs": None}
+        elif state.startswith("quiet"):
+            assert share == {"particles": 1.0, "pairs": 1.0}
+        elif state == "hot, one fragment":
+            assert share == {"particles": 0.0, "pairs": 0.0}
+        else:
+            assert 0.0 <= share["pairs"] <= share["particles"] < 1.0
 
 
 def test_equivalence_on_a_population_quick(tmp_path: Path) -> None:

@@ -1,4 +1,5 @@
-"""The trace's fragment columns (csrc/hyb.h): ``n_fragments``, ``T_max`` and ``min_gap``,
+"""The trace's fragment columns (csrc/hyb.h): ``n_fragments``, ``T_max``, ``min_gap`` and
+``n_hot``,
 against numpy computations of their definitions (physics.md sections 6 and 7) from the
 inputs and from the recorded positions."""
 
@@ -88,3 +89,29 @@ def test_fragment_columns_follow_their_definitions(mode: str) -> None:
     assert (tr.T_max >= 0.0).all()
     touched = tr.n_fragments.to_numpy() < 2
     assert touched.any(), "the bodies should touch in this draw"
+
+
+@pytest.mark.parametrize("mode", ["paper", "fast"])
+def test_n_hot_counts_the_particles_of_the_fragments_that_are_not_quiet(mode: str) -> None:
+    """A hot body meets one spinning rigidly (temperature 0): at the set-up only the hot
+    one's particles count; at every row n_hot is 0 exactly when T_max is below the freezing
+    temperature, and all particles while they form one hot fragment."""
+    params = ph.ContactParams(freezing=False)
+    hot = _hot(9, 1.0, 3)
+    rng = np.random.default_rng(1)
+    c = ballistic_agglomerate(7, 1.0, rng)
+    spin = np.array([0.1, -0.2, 0.05])
+    cold = ph.Agglomerate(c.positions, c.signs, 1.0, velocities=np.cross(spin, c.positions),
+                          angular_velocities=np.tile(spin, (7, 1)))  # fmt: skip
+    assert temperature(hot) >= params.temperature > temperature(cold)
+    res = ph.collide(hot, cold, 1.2, rng=np.random.default_rng(5), impact_parameter=0.0,
+                     mode=mode, trace_every=25, params=params)  # fmt: skip
+    tr = res.trace
+    assert tr is not None
+    assert tr.n_hot.iloc[0] == 9
+    quiet = tr.T_max.to_numpy() < params.temperature
+    np.testing.assert_array_equal(tr.n_hot.to_numpy() == 0, quiet)
+    one = tr.n_fragments.to_numpy() == 1
+    assert one.any() and (~quiet & one).any(), "the merged body should be hot for a while"
+    np.testing.assert_array_equal(tr.n_hot.to_numpy()[one & ~quiet], 16)
+    assert ((tr.n_hot >= 0) & (tr.n_hot <= 16)).all()
