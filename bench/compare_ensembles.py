@@ -48,7 +48,7 @@ import platform
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -146,10 +146,17 @@ def run_ensembles(root: Path, base: ph.KMCConfig, variants: Sequence[str], jobs:
                     todo.append((cfg, q, i, str(out)))
     # interleave the variants so that a partial run has populations of every one
     todo.sort(key=lambda job: (job[2], job[1], list(VARIANTS).index(_variant_of(job[3]))))
-    print(f"{len(todo)} populations to run ({jobs} jobs)", flush=True)
+    run_pool(_evolve_one, todo, jobs, "populations")
+
+
+def run_pool(job: Callable[[Any], tuple[Any, float]], todo: Sequence[Any], jobs: int,
+             what: str) -> None:  # fmt: skip
+    """``job`` on every item of ``todo`` in ``jobs`` processes, a line per finished item
+    (``job`` returns its output and wall time [s])."""
+    print(f"{len(todo)} {what} to run ({jobs} jobs)", flush=True)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for k, (out, wall) in enumerate(pool.map(_evolve_one, todo), 1):
+        for k, (out, wall) in enumerate(pool.map(job, todo), 1):
             print(f"  [{k}/{len(todo)}] {out}: {wall:.1f} s (elapsed "
                   f"{time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
 
@@ -378,6 +385,14 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def write_results(path: str, results: dict[str, Any]) -> None:
+    """The comparisons of every variant, with the command and versions, as JSON."""
+    meta = {"command": " ".join(sys.argv), "python": platform.python_version(),
+            "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
+            "machine": platform.machine()}  # fmt: skip
+    Path(path).write_text(json.dumps(_jsonable({"meta": meta, "variants": results}), indent=1))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -447,11 +462,7 @@ def main(argv: list[str] | None = None) -> int:
                                               args.seed)  # fmt: skip
             print_comparison(name, results[name], args.reference)
     if args.json:
-        meta = {"command": " ".join(sys.argv), "python": platform.python_version(),
-                "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
-                "machine": platform.machine()}  # fmt: skip
-        Path(args.json).write_text(json.dumps(_jsonable({"meta": meta, "variants": results}),
-                                              indent=1))  # fmt: skip
+        write_results(args.json, results)
     return 0
 
 

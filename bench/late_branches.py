@@ -31,15 +31,12 @@ atomically when the branch ends; a rerun keeps the finished branches and runs th
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import platform
 import sys
 import tempfile
 import time
 import warnings
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -60,11 +57,12 @@ from pyhybrid.workflow import charge_labels
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare_ensembles import (  # noqa: E402
     VARIANTS,
-    _jsonable,
     compare_ensembles,
     ensemble,
     print_comparison,
+    run_pool,
     variant_config,
+    write_results,
 )
 from replay_collisions import generate  # noqa: E402
 
@@ -108,12 +106,7 @@ def run_branches(root: Path, start: Path, variants: Sequence[str], branches: int
     todo = [(start, v, b, seed, years, n_outputs, root / v / f"q~{label}" / f"pop~{b}.h5")
             for b in range(branches) for v in variants]  # fmt: skip
     todo = [job for job in todo if not job[-1].exists()]
-    print(f"{len(todo)} branches to run ({jobs} jobs)", flush=True)
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for k, (out, wall) in enumerate(pool.map(_branch_job, todo), 1):
-            print(f"  [{k}/{len(todo)}] {out}: {wall:.1f} s (elapsed "
-                  f"{time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+    run_pool(_branch_job, todo, jobs, "branches")
 
 
 def compare(root: Path, reference: str, variants: Sequence[str] | None,
@@ -185,11 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         results = compare(args.root, args.reference, args.variants, args.times,
                           args.stats_seed)  # fmt: skip
     if args.json:
-        meta = {"command": " ".join(sys.argv), "python": platform.python_version(),
-                "pyhybrid": ph.__version__, "core_build_hash": ph.core_build_hash(),
-                "machine": platform.machine()}  # fmt: skip
-        Path(args.json).write_text(json.dumps(_jsonable({"meta": meta, "variants": results}),
-                                              indent=1))  # fmt: skip
+        write_results(args.json, results)
     return 0
 
 
