@@ -113,8 +113,11 @@ def compare(root: Path, reference: str, variants: Sequence[str] | None,
             times: Sequence[float] | None, seed: int) -> dict[str, Any]:  # fmt: skip
     """Each variant's branches against the reference's (``compare_ensembles``'s protocol)."""
     names = variants or sorted(p.name for p in root.iterdir() if p.is_dir() and p.name != reference)
+    files = sorted((root / reference).glob("q~*/pop~*.h5"))
+    if not files:
+        raise SystemExit(f"late_branches.py: no branches of {reference} in {root}")
     if not times:  # quarters of the window (ensemble's default would be of [0, t_end])
-        first = ph.read_population(next((root / reference).glob("q~*/pop~*.h5")))
+        first = ph.read_population(files[0])
         t0, t1 = float(first.attrs["branch_start_yr"]), first.end_time_yr
         times = [t0 + (t1 - t0) * k / 4 for k in (1, 2, 3, 4)]
     ref = ensemble(root / reference, times)
