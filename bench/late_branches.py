@@ -47,10 +47,10 @@ from pyhybrid.config import parse_config
 from pyhybrid.kmc import (
     YEAR_TAU,
     Population,
-    _provenance,
-    _write_result,
     make_backend,
     make_kernel,
+    provenance,
+    write_result,
 )
 from pyhybrid.workflow import charge_labels
 
@@ -83,14 +83,14 @@ def branch(start: Path, variant: str, index: int, seed: int, years: float,
                      gas=config.gas, n_init=config.n_dimers, top_up=config.top_up,
                      output_times_tau=times)  # fmt: skip
     pop.time = t0
-    prov = {**_provenance(config, charge, index), "seed_entropy": [seed, index],
+    prov = {**provenance(config, charge, index), "seed_entropy": [seed, index],
             "branch_of": str(start), "branch_of_core_build_hash": rec.attrs["core_build_hash"],
             "branch_start_yr": rec.end_time_yr, "branch_seed": seed}  # fmt: skip
     w0 = time.perf_counter()
     pop.run(t_end)
     wall = time.perf_counter() - w0
     out.parent.mkdir(parents=True, exist_ok=True)
-    _write_result(out, pop, prov, wall, 0)
+    write_result(out, pop, prov, wall, 0)
     return wall
 
 

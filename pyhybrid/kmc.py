@@ -850,7 +850,9 @@ def checkpoint_path(out: str | Path) -> Path:
     return p.with_name(p.name + ".ckpt")
 
 
-def _provenance(config: KMCConfig, charge: float, index: int) -> dict[str, Any]:
+def provenance(config: KMCConfig, charge: float, index: int) -> dict[str, Any]:
+    """The attributes every population file carries: format, seeds, charge, index, the config
+    (YAML and JSON), package and core versions, the year in tau and the units note."""
     from . import __version__
     from .core import core_build_hash, core_version
 
@@ -884,8 +886,10 @@ def _write_checkpoint(path: Path, pop: Population, prov: dict[str, Any], wall: f
         pop.write_checkpoint_groups(f)
 
 
-def _write_result(path: Path, pop: Population, prov: dict[str, Any], wall: float,
-                  resumes: int) -> None:  # fmt: skip
+def write_result(path: Path, pop: Population, prov: dict[str, Any], wall: float,
+                 resumes: int) -> None:  # fmt: skip
+    """Write the population file of ``pop`` (atomically): ``prov`` and the run summary as
+    attributes, the initial sizes, the events, the snapshots and the final state."""
     with hio.atomic_h5(path) as f:
         hio.write_attrs(f, {**prov, "kind": "population", **_summary(pop), "wall_time_s": wall,
                             "resumes": resumes})  # fmt: skip
@@ -961,7 +965,7 @@ def evolve(config: KMCConfig, charge: float, population: int, out: str | Path | 
     charge = config.check_run(charge, population)
     kernel = kernel or make_kernel(config)
     backend = backend or make_backend(config)
-    prov = _provenance(config, charge, population)
+    prov = provenance(config, charge, population)
     t_end = config.t_end_yr * YEAR_TAU
     ckpt = checkpoint_path(out) if out is not None else None
     resumed = _try_resume(ckpt, prov, config, kernel, backend) if ckpt and ckpt.exists() else None
@@ -1015,7 +1019,7 @@ def evolve(config: KMCConfig, charge: float, population: int, out: str | Path | 
             bar.close()
     wall = wall0 + _time.perf_counter() - start
     if out is not None:
-        _write_result(Path(out), pop, prov, wall, resumes)
+        write_result(Path(out), pop, prov, wall, resumes)
         if ckpt is not None and ckpt.exists():
             ckpt.unlink()
     log.info("done: t = %g yr, %d events (%s), N_A = %d, N = %d, <M> = %.3f, %.1f s wall",

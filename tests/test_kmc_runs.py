@@ -174,7 +174,7 @@ def test_foreign_checkpoint_is_ignored(tmp_path, caplog):
                                 backend=ph.kmc.make_backend(other))  # fmt: skip
     for _ in range(3):
         pop.step(np.inf)
-    ph.kmc._write_checkpoint(checkpoint_path(out), pop, ph.kmc._provenance(other, 1.0, 0), 0.0, 0)
+    ph.kmc._write_checkpoint(checkpoint_path(out), pop, ph.kmc.provenance(other, 1.0, 0), 0.0, 0)
     with caplog.at_level("WARNING", logger="pyhybrid.kmc"):
         res = ph.evolve(cfg, 1.0, 0, out)
     assert "ignoring checkpoint" in caplog.text and "config" in caplog.text
