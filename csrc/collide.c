@@ -326,6 +326,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     const int fast = s->mode == HYB_MODE_FAST;
     if (s->mode != HYB_MODE_PAPER && !fast) FAIL(HYB_ERR_INPUT, "unknown mode %d", s->mode);
     w.split.every = fast ? p->fast_coulomb_every : 0; /* paper mode: the midpoint step */
+    w.verlet.on = fast && p->fast_verlet;
 
     const double t_cap = p->t_cap_factor * d_init / v_init;
     double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now(), thaw_gap = p->switch_gap;
@@ -355,7 +356,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             int why = hyb_bodies_run(&rb, p, &ctl, &t);
             hyb_bodies_unfreeze(&w, &rb);
             hyb_bodies_free(&rb);
-            w.split.valid = 0; /* the bodies have moved */
+            w.split.valid = w.verlet.valid = w.verlet.prev = 0; /* the bodies have moved */
             rigid = 0;
             out->rigid_steps += ctl.steps;
             out->rigid_time += t - t_enter;
@@ -384,7 +385,9 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (w.split.every > 0) {
             if ((synced = hyb_split_step(&w, p, dt)) < 0)
                 FAIL(HYB_ERR_NOMEM, "out of memory (Coulomb splitting)");
-        } else
+        } else if (w.verlet.on)
+            hyb_verlet_step(&w, p, dt);
+        else
             hyb_midpoint_step(&w, p, dt);
         hyb_candidates_finish_step(&w, p, dt);
         t += dt;

@@ -28,7 +28,7 @@ int hyb_ws_reserve(hyb_ws *w, int cap) {
         !grow((void **)&w->ci_new, sizeof(int), cap) ||
         !grow((void **)&w->cj_new, sizeof(int), cap) || !grow((void **)&w->sp, s, cap) ||
         !grow((void **)&w->sp0, s, cap) || !grow((void **)&w->dsp, s, cap) ||
-        !grow((void **)&w->sp_new, s, cap) || !grow((void **)&w->vmid, s, cap) ||
+        !grow((void **)&w->sp_new, s, cap) || !grow((void **)&w->dsp_new, s, cap) || !grow((void **)&w->vmid, s, cap) ||
         !grow((void **)&w->fnmid, sizeof(double), cap))
         return 0;
     w->cap = cap;
@@ -104,10 +104,19 @@ int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
         double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
         /* carry the spring of this pair over from the previous list (both sorted) */
         while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
-        if (old < w->nc && w->ci[old] == i && w->cj[old] == j)
+        const int carried = old < w->nc && w->ci[old] == i && w->cj[old] == j;
+        if (carried)
             memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
         else
             memset(s, 0, HYB_SPRING_LEN * sizeof(double));
+        if (w->verlet.on) { /* the spring rates of the cached evaluation go with the spring */
+            double *d = w->dsp_new + (size_t)m * HYB_SPRING_LEN;
+            if (carried)
+                memcpy(d, w->dsp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
+            else
+                memset(d, 0, HYB_SPRING_LEN * sizeof(double));
+            if (!carried && r < 1.0) w->verlet.valid = 0; /* its force is not in the cache */
+        }
         /* section 5: g_max from |v_ij|, or from the normal speed (rigid rotation of
          * touching pairs then does not shorten dt) */
         double speed = p->dt_normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
@@ -118,6 +127,9 @@ int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
     int *ti = w->ci; w->ci = w->ci_new; w->ci_new = ti;
     int *tj = w->cj; w->cj = w->cj_new; w->cj_new = tj;
     double *ts = w->sp; w->sp = w->sp_new; w->sp_new = ts;
+    if (w->verlet.on) {
+        double *td = w->dsp; w->dsp = w->dsp_new; w->dsp_new = td;
+    }
     w->nc = m;
     *g_max = g;
     return 1;
@@ -156,6 +168,9 @@ void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt) {
             w->ci[m] = i;
             w->cj[m] = j;
             memcpy(w->sp + (size_t)m * HYB_SPRING_LEN, s, HYB_SPRING_LEN * sizeof(double));
+            if (w->verlet.on)
+                memcpy(w->dsp + (size_t)m * HYB_SPRING_LEN, w->dsp + (size_t)c * HYB_SPRING_LEN,
+                       HYB_SPRING_LEN * sizeof(double));
         }
         m++;
     }

@@ -70,6 +70,9 @@ typedef struct {
     int fast_coulomb_every;          /* fast mode: Coulomb forces as impulses once every
                                         this many midpoint steps of the contact forces
                                         (integrate.c); 0: inside every step, as paper mode */
+    int fast_verlet;                 /* fast mode: 1: the resolved phase by velocity Verlet
+                                        (kick-drift-kick, one force evaluation per step,
+                                        integrate.c); 0: the explicit midpoint method */
     int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
                                         freeze_distance_factor x rho_max and refreezes only
                                         beyond it (the paper's window); 0: switch gap only */

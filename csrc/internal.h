@@ -52,7 +52,7 @@ typedef struct {
     double *vmid;          /* per candidate: v_t, v_r, w_s at the last evaluation (classic SDS) */
     double *fnmid;         /* per candidate: clamped F_n at the last evaluation (classic SDS) */
     int *ci_new, *cj_new;  /* scratch for rebuilding the candidate list */
-    double *sp_new;
+    double *sp_new, *dsp_new;
     int nv, vcap;          /* Verlet list: pairs closer than 1 + skin at the last rebuild */
     int *vi, *vj;
     double *xref;          /* positions (3 blocks of n) at the last rebuild */
@@ -74,6 +74,14 @@ typedef struct {
         int nn, cap;       /* near pairs: the Verlet list at the outer step's start, */
         int *ni, *nj;      /* whose Coulomb forces stay in the midpoint steps */
     } split;
+    /* fast mode's velocity Verlet (integrate.c): the forces F, T in du and the spring rates
+     * in dsp belong to the current state while valid; the candidate list carries dsp */
+    struct {
+        int on, valid;
+        int prev;          /* a_prev holds the accelerations of the step before, */
+        double dt_prev;    /* which took dt_prev [tau] */
+        double *a_prev;    /* 6 blocks of n: dv/dt and dw/dt */
+    } verlet;
 } hyb_ws;
 
 /* contact.c: the contact laws of all candidate pairs at once (sections 2-3), vectorised
@@ -156,6 +164,8 @@ void hyb_candidates_finish_step(hyb_ws *w, const hyb_params *p, double dt);
 void hyb_eval(hyb_ws *w, const hyb_params *p, const double *u, const double *sp, double *du,
               double *dsp);
 void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt);
+/* fast mode: one kick-drift-kick step of the same equations (no rigid bodies inside) */
+void hyb_verlet_step(hyb_ws *w, const hyb_params *p, double dt);
 /* fast mode: one midpoint step of the contact forces inside a Coulomb-split outer step;
  * returns 1 when the outer step is complete and the state synchronised, 0 when not, -1 when
  * out of memory */

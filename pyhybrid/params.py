@@ -116,6 +116,12 @@ class ContactParams:
         collision indistinguishable from paper mode).  False (default): soft only inside
         the switch gap; pass-bys dissipate a little less than in paper mode, and the
         populations cannot be told from paper mode's (README "Collision modes").
+    fast_verlet : fast mode: True: the resolved phase by velocity Verlet (kick-drift-kick)
+        with one evaluation of the forces per step, Heun's predictor for the dashpots and
+        the trapezoidal rule for the springs: second order like the midpoint method, and
+        the angular momentum conserved to round-off (README "Collision modes").  False
+        (default): the explicit midpoint method of physics.md section 5, two evaluations per
+        step.  Not with classic_sds; paper mode always uses the midpoint method.
     fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
         section 7: every fragment quiescent, receding and unbound, so the outcome is
         settled), the fragments move as rigid bodies to end_factor x t_r as soon as every
@@ -167,6 +173,7 @@ class ContactParams:
     multipole_distance_factor: float = 3.0
     fast_paper_thaw: bool = False
     fast_rigid_after_recede: bool = True
+    fast_verlet: bool = False
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3
@@ -206,6 +213,11 @@ class ContactParams:
                 f"the sliders' fastest rate) must be < 2, the midpoint step's stability limit, "
                 f"got {self.slider_dt_fraction} x {self.fast_dt_factor}"
             )
+        if self.fast_verlet and self.classic_sds:
+            raise ValueError(
+                "ContactParams.fast_verlet needs the continuous sliders (classic_sds False): "
+                "classic SDS resets its springs from the midpoint step's state"
+            )
         if self.max_initial_overlap >= 0.5:
             raise ValueError(
                 f"ContactParams.max_initial_overlap must be < 0.5, got {self.max_initial_overlap}"
@@ -216,7 +228,7 @@ class ContactParams:
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
         mode ``dt_max`` and ``slider_dt_fraction`` become ``fast_dt_factor`` times theirs and
         ``steps_per_contact`` becomes ``steps_per_contact / fast_dt_factor`` (and the factor
-        1); in paper mode ``fast_coulomb_every`` becomes 0.
+        1); in paper mode ``fast_coulomb_every`` becomes 0 and ``fast_verlet`` False.
 
         Raises
         ------
@@ -233,7 +245,7 @@ class ContactParams:
                           steps_per_contact=self.steps_per_contact / self.fast_dt_factor,
                           fast_dt_factor=1.0)  # fmt: skip
         if mode == "paper":
-            out = replace(out, fast_coulomb_every=0)
+            out = replace(out, fast_coulomb_every=0, fast_verlet=False)
         return out
 
     def as_dict(self) -> dict[str, float | bool | str | None]:

@@ -218,6 +218,8 @@ properties:
                             description: "Fast mode - also soft within the freezing distance (the paper's window); default - soft only inside the switch gap."}
           fast_rigid_after_recede: {type: boolean, default: true,
                                     description: "Fast mode - after t_r (fragments quiescent, receding, unbound) rigid bodies beyond the switch gap, soft again below switch_gap / freeze_gap_factor; false - rigid again only beyond freeze_gap_factor x switch_gap. No effect with fast_paper_thaw or end_rule receding."}
+          fast_verlet: {type: boolean, default: false,
+                        description: "Fast mode - the resolved phase by velocity Verlet, one force evaluation per step (angular momentum to round-off); false - the explicit midpoint method."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
           freeze_distance_factor: {type: number, minimum: 1, default: 3.0,
