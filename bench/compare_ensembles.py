@@ -99,6 +99,12 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # the step rule x 3: n_c / 3 = 16.7 steps per contact time, steps up to 3e-3 tau
     "fast_dt3": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
                           "fast_dt_factor": 3.0}),
+    # velocity Verlet (one force evaluation per step) at the default step rule and x 3
+    "fast_verlet": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
+                             "fast_verlet": True}),
+    "fast_verlet3": ("fast", {**_NC25, "fast_rigid_after_recede": True,
+                              "slider_dt_fraction": 0.5, "fast_dt_factor": 3.0,
+                              "fast_verlet": True}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

@@ -63,6 +63,9 @@ def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
         "fast_default": ("fast", p),
         # the step rule x 3, not adopted (README "Collision modes")
         "fast_dt3": ("fast", ph.ContactParams(fast_dt_factor=3.0)),
+        # velocity Verlet instead of the midpoint method, at the step rule x 2 and x 3
+        "fast_verlet": ("fast", ph.ContactParams(fast_verlet=True)),
+        "fast_verlet3": ("fast", ph.ContactParams(fast_verlet=True, fast_dt_factor=3.0)),
     }
     return modes
 
@@ -161,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-particles", type=int, default=0,
                     help="with --population: only pairs of at least this many particles")
     ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
-                    default=[m for m in MODE_NAMES if m != "fast_dt3"],
+                    default=[m for m in MODE_NAMES
+                             if not m.startswith(("fast_dt3", "fast_verlet"))],  # fmt: skip
                     help="modes to run; paper mode (the reference) is always among them")
     ap.add_argument("--pool", type=Path, nargs="+",
                     help="compare the collisions recorded in these --json files of earlier "

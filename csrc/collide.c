@@ -356,7 +356,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             int why = hyb_bodies_run(&rb, p, &ctl, &t);
             hyb_bodies_unfreeze(&w, &rb);
             hyb_bodies_free(&rb);
-            w.split.valid = w.verlet.valid = w.verlet.prev = 0; /* the bodies have moved */
+            w.split.valid = w.verlet.valid = 0; /* the bodies have moved */
             rigid = 0;
             out->rigid_steps += ctl.steps;
             out->rigid_time += t - t_enter;

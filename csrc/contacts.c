@@ -28,7 +28,8 @@ int hyb_ws_reserve(hyb_ws *w, int cap) {
         !grow((void **)&w->ci_new, sizeof(int), cap) ||
         !grow((void **)&w->cj_new, sizeof(int), cap) || !grow((void **)&w->sp, s, cap) ||
         !grow((void **)&w->sp0, s, cap) || !grow((void **)&w->dsp, s, cap) ||
-        !grow((void **)&w->sp_new, s, cap) || !grow((void **)&w->dsp_new, s, cap) || !grow((void **)&w->vmid, s, cap) ||
+        !grow((void **)&w->sp_new, s, cap) || !grow((void **)&w->dsp_new, s, cap) ||
+        !grow((void **)&w->vmid, s, cap) ||
         !grow((void **)&w->fnmid, sizeof(double), cap))
         return 0;
     w->cap = cap;

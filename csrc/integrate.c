@@ -67,16 +67,14 @@ void hyb_midpoint_step(hyb_ws *w, const hyb_params *p, double dt) {
  * section 5, whose explicit midpoint method paper mode keeps): the same equations with one
  * evaluation of the forces per step instead of two,
  *   v_h = v_n + (dt/2) a_n;  x_{n+1} = x_n + dt v_h;
- *   a_{n+1}, g_{n+1} at (x_{n+1}, v*, xi* = xi_n + dt g_n);
+ *   a_{n+1}, g_{n+1} at (x_{n+1}, v* = v_h + (dt/2) a_n, xi* = xi_n + dt g_n);
  *   v_{n+1} = v_h + (dt/2) a_{n+1};  xi_{n+1} = xi_n + (dt/2) (g_n + g_{n+1}),
  * for the velocities and angular velocities (a: forces and torques over mass and moment of
- * inertia) and the springs xi with their rates g (section 3).  The velocity-dependent
- * dashpots and sliders see the predicted v* = v_n + dt a_n + (dt^2 / 2) a', with a' =
- * (a_n - a_{n-1}) / dt_{n-1} from the last two evaluations (Heun's v_n + dt a_n in the first
- * step of a resolved phase): within O(dt^3) of v_{n+1}, which halves the dashpots' error of
- * Heun's predictor (README "Collision modes").  The springs get the trapezoidal rule.
- * a_{n+1} and g_{n+1} serve the next step too; the step is second order (stable for rate x
- * dt < 2 like the midpoint method, hyb_dt_limit).
+ * inertia) and the springs xi with their rates g (section 3).  a_{n+1} and g_{n+1} serve the
+ * next step too: they are evaluated at the predicted v*, xi*, within O(dt^2) of v_{n+1},
+ * xi_{n+1}, so that the velocity-dependent dashpots and sliders get Heun's predictor and
+ * the springs the trapezoidal rule, and the step stays second order (stable for rate x dt
+ * < 2 like the midpoint method, hyb_dt_limit).
  * Each kick applies the forces and torques of one configuration, whose torques cancel the
  * orbital ones pair by pair (contact.c: lever d/2 - xi/2 on both sides), and a drift keeps
  * every x_k x v_k: the angular momentum is conserved to round-off at any step, where the
@@ -92,13 +90,9 @@ void hyb_verlet_step(hyb_ws *w, const hyb_params *p, double dt) {
     double *vh = w->u0 + n3, *xh = w->sp0; /* v_h; xi_n + (dt/2) g_n */
     const double h = 0.5 * dt;
     if (!w->verlet.valid) hyb_eval(w, p, u, sp, w->du, dsp);
-    /* v* to O(dt^3): v_n + dt a_n + (dt^2 / 2) a', a' from this and the last evaluation */
-    const double c = w->verlet.prev ? dt * dt / (2.0 * w->verlet.dt_prev) : 0.0;
-    double *ap = w->verlet.a_prev;
     for (size_t k = 0; k < n6; k++) {
         vh[k] = v[k] + h * a[k];
-        v[k] = vh[k] + h * a[k] + c * (a[k] - ap[k]);
-        ap[k] = a[k];
+        v[k] = vh[k] + h * a[k];
     }
     for (size_t k = 0; k < n3; k++) u[k] += dt * vh[k];
     for (size_t k = 0; k < ns; k++) {
@@ -108,8 +102,7 @@ void hyb_verlet_step(hyb_ws *w, const hyb_params *p, double dt) {
     hyb_eval(w, p, u, sp, w->du, dsp);
     for (size_t k = 0; k < n6; k++) v[k] = vh[k] + h * a[k];
     for (size_t k = 0; k < ns; k++) sp[k] = xh[k] + h * dsp[k];
-    w->verlet.valid = w->verlet.prev = 1;
-    w->verlet.dt_prev = dt;
+    w->verlet.valid = 1;
 }
 
 /*

@@ -78,9 +78,6 @@ typedef struct {
      * in dsp belong to the current state while valid; the candidate list carries dsp */
     struct {
         int on, valid;
-        int prev;          /* a_prev holds the accelerations of the step before, */
-        double dt_prev;    /* which took dt_prev [tau] */
-        double *a_prev;    /* 6 blocks of n: dv/dt and dw/dt */
     } verlet;
 } hyb_ws;
 

@@ -9,7 +9,7 @@ void hyb_ws_free(hyb_ws *w) {
                     w->sp, w->sp0,    w->dsp,    w->vmid,   w->fnmid,  w->ci_new,
                     w->cj_new, w->sp_new, w->dsp_new, w->parent, w->label, w->frag,
                     w->vi,     w->vj,     w->xref, w->fscratch, w->members, w->fstart, w->split.fc,
-                    w->split.fk, w->split.ni, w->split.nj, w->verlet.a_prev};
+                    w->split.fk, w->split.ni, w->split.nj};
     for (size_t k = 0; k < sizeof ptrs / sizeof ptrs[0]; k++) free(ptrs[k]);
     hyb_frozen_free(&w->fz);
     memset(w, 0, sizeof *w);
@@ -33,12 +33,10 @@ int hyb_ws_alloc(hyb_ws *w, int n, int cap) {
     w->fstart = calloc((size_t)n + 1, sizeof(int));
     w->split.fc = calloc(3 * (size_t)n, sizeof(double));
     w->split.fk = calloc(3 * (size_t)n, sizeof(double));
-    w->verlet.a_prev = calloc(6 * (size_t)n, sizeof(double));
     w->skin = 0.2;
     w->nv = -1; /* no Verlet list yet */
     if (!w->u || !w->u0 || !w->du || !w->q || !w->origin || !w->parent || !w->label ||
         !w->frag || !w->xref || !w->fscratch || !w->members || !w->fstart || !w->split.fc || !w->split.fk ||
-        !w->verlet.a_prev ||
         !hyb_ws_reserve(w, cap < 16 ? 16 : cap)) {
         hyb_ws_free(w);
         return 0;

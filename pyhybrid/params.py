@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields, replace
 
+import numpy as np
+
 #: Natural units in SI (physics.md section 0 and Table 1).
 SI = {
     "time_s": 2.38e-3,  # tau
@@ -304,6 +306,52 @@ class ContactParams:
             out[mode] = max(errors, key=abs)
         return out
 
+    def verlet_decay_errors(self, dt: float, overlap: float) -> dict[str, float]:
+        """As :meth:`midpoint_decay_errors`, for fast mode's velocity Verlet
+        (``fast_verlet``, csrc/integrate.c): the eigenvalue mu of its linear step map
+        (:func:`verlet_step_map`) nearest exp(lambda dt) decays at -ln|mu| / dt.  With
+        Table 1 at dt = 2e-3 and the static overlap of q = 1: normal +2.4 %, sliding -6.7 %,
+        rolling -13.2 % (its fast root), torsion -3.3 %, about twice the midpoint method's
+        errors (README "Collision modes")."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        out = {}
+        for mode, (m, c, k) in self._linear_modes(overlap).items():
+            eig = np.linalg.eigvals(verlet_step_map(m, c, k, dt, spring=mode != "normal"))
+            disc = complex(c * c - 4.0 * m * k) ** 0.5
+            errors = []
+            for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m)):
+                mu = eig[np.argmin(np.abs(eig - np.exp(lam * dt)))]
+                errors.append(float(-np.log(abs(mu)) / dt / -lam.real - 1.0))
+            out[mode] = max(errors, key=abs)
+        return out
+
     def contact_time(self, g: float) -> float:
         """Contact duration t_c(g) of two monomers at impact speed g [tau] (section 2 fit)."""
         return self.contact_time_coeff * g ** (-self.contact_time_exponent)
+
+
+def verlet_step_map(m: float, c: float, k: float, dt: float, spring: bool) -> np.ndarray:
+    """The linear map of one step of fast mode's velocity Verlet (``fast_verlet``,
+    csrc/integrate.c) on a contact mode m x'' + c x' + k x = 0 at step ``dt`` [tau].
+
+    The accelerations a are evaluated once per step, at the end, with the predicted
+    velocity v* = v + dt a (Heun) and carried to the next step.  ``spring`` False: the
+    normal mode, whose coordinate x is the overlap, drifted with the half-step velocity v_h
+    (state x, v, a).  True: a C-SDS mode in stick (physics.md section 3), whose coordinate
+    is the spring xi with the rate g = v, xi* = xi + dt g at the evaluation and the
+    trapezoidal xi + (dt/2) (g + g*) after it (state xi, v, a, g)."""
+    h, dim = 0.5 * dt, 4 if spring else 3
+    out = np.zeros((dim, dim))
+    for j in range(dim):
+        x, v, a, *g = np.eye(dim)[j]
+        vh = v + h * a
+        vs = vh + h * a
+        if spring:
+            a1 = -(k * (x + dt * g[0]) + c * vs) / m
+            out[:, j] = (x + h * (g[0] + vs), vh + h * a1, a1, vs)
+        else:
+            x1 = x + dt * vh
+            a1 = -(k * x1 + c * vs) / m
+            out[:, j] = (x1, vh + h * a1, a1)
+    return out

@@ -369,3 +369,18 @@ def test_late_branch_continues_the_start_state(tmp_path: Path) -> None:
     assert ra.events.drop(columns=wall).equals(rb.events.drop(columns=wall))
     for x, y in zip(ra.final_state(), rb.final_state(), strict=True):
         np.testing.assert_array_equal(x.positions, y.positions)
+
+
+def test_integrator_accuracy_quick(tmp_path: Path) -> None:
+    """The midpoint column is ContactParams.midpoint_decay_errors; velocity Verlet's decay
+    errors, from the eigenvalues of its step map, fall as dt^2 (second order: 4x for half
+    the step) on the modes damped near or beyond critical."""
+    out = tmp_path / "acc.json"
+    _run("integrator_accuracy.py", "--quick", "--json", str(out))
+    rec = json.loads(out.read_text())
+    assert [r["g"] for r in rec["restitution_error_percent"]] == [0.3, 3.0]
+    fine, coarse = rec["decay_errors"]["0.001"], rec["decay_errors"]["0.002"]
+    mid = ph.ContactParams().midpoint_decay_errors(2e-3, ph.static_overlap(1.0))
+    for mode in ("sliding", "rolling", "torsion"):
+        assert coarse[mode]["midpoint"] == mid[mode]
+        assert 3.0 < coarse[mode]["verlet"] / fine[mode]["verlet"] < 5.5
