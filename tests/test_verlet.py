@@ -87,12 +87,16 @@ def test_second_order_against_the_converged_midpoint_method() -> None:
     assert err[1] < err[0] / 10, err
 
 
-def test_paper_mode_and_classic_sds_keep_the_midpoint_method() -> None:
+def test_paper_mode_and_classic_sds_keep_the_midpoint_method_and_bad_input_raises() -> None:
     assert not ph.ContactParams(fast_verlet=True).resolved("paper").fast_verlet
     with pytest.raises(ValueError, match="fast_verlet"):
         ph.ContactParams(fast_verlet=True, classic_sds=True)
     with pytest.raises(ValueError, match="fast_verlet"):
         ph.ContactParams(fast_verlet=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="dt"):
+        ph.ContactParams().verlet_decay_errors(0.0, 1e-3)
+    with pytest.raises(ValueError, match="overlap"):
+        ph.ContactParams().verlet_decay_errors(1e-3, -1.0)
 
 
 @pytest.mark.parametrize(("mode", "kw"), [("torsion", {"gamma_s": 4.0}),
