@@ -120,8 +120,9 @@ class ContactParams:
         populations cannot be told from paper mode's (README "Collision modes").
     fast_verlet : fast mode: True: the resolved phase by velocity Verlet (kick-drift-kick)
         with one evaluation of the forces per step, Heun's predictor for the dashpots and
-        the trapezoidal rule for the springs: second order like the midpoint method, and
-        the angular momentum conserved to round-off (README "Collision modes").  False
+        the trapezoidal rule for the springs: second order like the midpoint method, with
+        about twice its errors at the same step (:meth:`verlet_decay_errors`), and the
+        angular momentum conserved to round-off (README "Collision modes").  False
         (default): the explicit midpoint method of physics.md section 5, two evaluations per
         step.  Not with classic_sds; paper mode always uses the midpoint method.
     fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
