@@ -6,8 +6,9 @@ step, Heun's predictor for the dashpots, the trapezoidal rule for the springs; R
 "Collision modes"), each at the step rule x 2 (fast mode's default) and x 3, compared in:
 
 * the normal restitution of head-on impacts of two uncharged monomers, from the collision
-  core itself, against the Pade form of the HKK law (Mueller & Poeschel 2011, physics.md
-  section 2), with and without the Coulomb splitting (which fixes the step for 4 steps);
+  core itself, against its converged limit (800 steps per contact time, within 1e-3 of the
+  Pade form of the HKK law, physics.md section 2), with and without the Coulomb splitting
+  (which fixes the step for 4 steps);
 * the decay rate of every linearised contact mode (``ContactParams.damping_ratios``:
   sliding, rolling, torsion, normal at the static overlap of q = 1) per step dt: the exact
   rate -Re(lambda) of each root, the midpoint method's (``ContactParams.

@@ -8,6 +8,7 @@ conversion factors of section 0 for outputs that want SI units.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
@@ -295,17 +296,12 @@ class ContactParams:
         damps too little).  With Table 1 at dt = 2e-3 and the static overlap of q = 1:
         normal +0.6 %, sliding -3.3 %, rolling -7.8 % (its fast root), torsion -1.4 %.
         """
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
-        out = {}
-        for mode, (m, c, k) in self._linear_modes(overlap).items():
-            disc = complex(c * c - 4.0 * m * k) ** 0.5
-            errors = []
-            for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m)):
-                z = lam * dt
-                errors.append(-math.log(abs(1.0 + z + 0.5 * z * z)) / dt / -lam.real - 1.0)
-            out[mode] = max(errors, key=abs)
-        return out
+
+        def amplification(mode: str, lam: complex) -> float:
+            z = lam * dt
+            return abs(1.0 + z + 0.5 * z * z)
+
+        return self._decay_errors(dt, overlap, amplification)
 
     def verlet_decay_errors(self, dt: float, overlap: float) -> dict[str, float]:
         """As :meth:`midpoint_decay_errors`, for fast mode's velocity Verlet
@@ -314,16 +310,27 @@ class ContactParams:
         Table 1 at dt = 2e-3 and the static overlap of q = 1: normal +2.4 %, sliding -6.7 %,
         rolling -13.2 % (its fast root), torsion -3.3 %, about twice the midpoint method's
         errors (README "Collision modes")."""
+        modes = self._linear_modes(overlap)
+
+        def amplification(mode: str, lam: complex) -> float:
+            m, c, k = modes[mode]
+            eig = np.linalg.eigvals(verlet_step_map(m, c, k, dt, spring=mode != "normal"))
+            return float(abs(eig[np.argmin(np.abs(eig - np.exp(lam * dt)))]))
+
+        return self._decay_errors(dt, overlap, amplification)
+
+    def _decay_errors(self, dt: float, overlap: float,
+                      amplification: Callable[[str, complex], float]) -> dict[str, float]:
+        """Per linearised mode, the root lambda = (-c +- sqrt(c^2 - 4 m k)) / (2 m) with the
+        larger relative error of the decay rate -ln(amplification per step) / dt against
+        -Re lambda."""
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0, got {dt!r}")
         out = {}
         for mode, (m, c, k) in self._linear_modes(overlap).items():
-            eig = np.linalg.eigvals(verlet_step_map(m, c, k, dt, spring=mode != "normal"))
             disc = complex(c * c - 4.0 * m * k) ** 0.5
-            errors = []
-            for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m)):
-                mu = eig[np.argmin(np.abs(eig - np.exp(lam * dt)))]
-                errors.append(float(-np.log(abs(mu)) / dt / -lam.real - 1.0))
+            errors = [-math.log(amplification(mode, lam)) / dt / -lam.real - 1.0
+                      for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m))]  # fmt: skip
             out[mode] = max(errors, key=abs)
         return out
 

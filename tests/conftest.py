@@ -10,12 +10,20 @@ import pyhybrid as ph
 NEAR = {"d_init_factor": 2.05}
 
 
-def head_on(g: float, **params: float) -> ph.CollisionResult:
+#: effective mass and k_n sqrt(R_eff) of two equal spheres with Table 1 (section 2)
+M_EFF, RHO_H = 0.5, 5e5 * 0.5
+
+
+def head_on(g: float, mode: str = "paper", **params: float | bool) -> ph.CollisionResult:
     """Head-on collision of two uncharged monomers at relative speed g, traced every step."""
-    p = ph.ContactParams(**{**NEAR, **params})
-    return ph.collide(
-        ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p, trace_every=1
-    )
+    p = ph.ContactParams(**{**NEAR, **params})  # type: ignore[arg-type]
+    return ph.collide(ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p,
+                      mode=mode, trace_every=1)  # fmt: skip
+
+
+def elastic_contact_time(g: float) -> float:
+    """Contact time of the undamped Hertz impact, 3.2181 (m_eff / rho_H)^(2/5) g^(-1/5)."""
+    return 3.2181 * (M_EFF / RHO_H) ** 0.4 * g**-0.2
 
 
 def restitution(res: ph.CollisionResult, g: float) -> float:
@@ -59,12 +67,16 @@ def asymptote(r: np.ndarray, u: np.ndarray, k: float, outgoing: bool) -> np.ndar
     return lead + side if outgoing else -lead + side
 
 
+def dimer_collision(seed: int, params: ph.ContactParams) -> ph.CollisionResult:
+    """A fast-mode collision of two Coulomb-bound dimers at v = 1.111, drawn with ``seed``."""
+    return ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
+                      mode="fast", params=params)  # fmt: skip
+
+
 def dimer_angmom_error(seed: int, params: ph.ContactParams) -> float:
     """Relative angular momentum error of a fast-mode dimer-dimer collision at v = 1.111
     (linear momentum checked to round-off on the way; physics.md section 5)."""
-    res = ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
-                     mode="fast", params=params)  # fmt: skip
-    s = res.stats
+    s = dimer_collision(seed, params).stats
     assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
     L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
     return float(np.linalg.norm(L1 - L0) / np.linalg.norm(L0))

@@ -372,15 +372,19 @@ def test_late_branch_continues_the_start_state(tmp_path: Path) -> None:
 
 
 def test_integrator_accuracy_quick(tmp_path: Path) -> None:
-    """The midpoint column is ContactParams.midpoint_decay_errors; velocity Verlet's decay
-    errors, from the eigenvalues of its step map, fall as dt^2 (second order: 4x for half
-    the step) on the modes damped near or beyond critical."""
+    """The converged restitution the study measures against is the Pade form of the HKK law
+    (physics.md section 2) to 1e-3; velocity Verlet's decay errors, from the eigenvalues of
+    its step map, fall as dt^2 (second order: 4x for half the step) on the modes damped near
+    or beyond critical."""
+    from conftest import pade_restitution
+
     out = tmp_path / "acc.json"
     _run("integrator_accuracy.py", "--quick", "--json", str(out))
     rec = json.loads(out.read_text())
-    assert [r["g"] for r in rec["restitution_error_percent"]] == [0.3, 3.0]
+    rows = rec["restitution_error_percent"]
+    assert [r["g"] for r in rows] == [0.3, 3.0]
+    for r in rows:
+        assert r["limit"] == pytest.approx(pade_restitution(r["g"]), rel=1e-3)
     fine, coarse = rec["decay_errors"]["0.001"], rec["decay_errors"]["0.002"]
-    mid = ph.ContactParams().midpoint_decay_errors(2e-3, ph.static_overlap(1.0))
     for mode in ("sliding", "rolling", "torsion"):
-        assert coarse[mode]["midpoint"] == mid[mode]
         assert 3.0 < coarse[mode]["verlet"] / fine[mode]["verlet"] < 5.5

@@ -6,12 +6,16 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import contact_duration, head_on, pade_restitution, restitution
+from conftest import (
+    contact_duration,
+    elastic_contact_time,
+    head_on,
+    pade_restitution,
+    restitution,
+)
 
 import pyhybrid as ph
 from pyhybrid import core
-
-M_EFF, RHO_H = 0.5, 5e5 * 0.5  # effective mass, k_n sqrt(R_eff) (section 2)
 
 
 @pytest.mark.parametrize("g", [1e-3, 1e-2, 1e-1, 1.0, 10.0])
@@ -45,9 +49,7 @@ def test_elastic_hertz_limit(g: float) -> None:
     """Without damping: e = 1 and t_c = 3.2181 (m_eff / rho_H)^(2/5) g^(-1/5)."""
     res = head_on(g, steps_per_contact=400, dt_max=1e-4, gamma_n=0.0)
     assert restitution(res, g) == pytest.approx(1.0, abs=1e-5)
-    assert contact_duration(res) == pytest.approx(
-        3.2181 * (M_EFF / RHO_H) ** 0.4 * g**-0.2, rel=0.005
-    )
+    assert contact_duration(res) == pytest.approx(elastic_contact_time(g), rel=0.005)
 
 
 def test_restitution_converges_in_steps_per_contact() -> None:

@@ -8,23 +8,24 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import NEAR, contact_duration, pade_restitution, restitution
+from conftest import (
+    contact_duration,
+    dimer_collision,
+    elastic_contact_time,
+    head_on,
+    pade_restitution,
+    restitution,
+)
 
 import pyhybrid as ph
 
-M_EFF, RHO_H = 0.5, 5e5 * np.sqrt(0.25)
-
 
 def _head_on(g: float, **params: float) -> ph.CollisionResult:
-    p = ph.ContactParams(**{**NEAR, "fast_verlet": True, **params})
-    return ph.collide(ph.monomer(0.0), ph.monomer(0.0), g, impact_parameter=0.0, params=p,
-                      mode="fast", trace_every=1)  # fmt: skip
+    return head_on(g, "fast", fast_verlet=True, **params)
 
 
 def _dimers(seed: int, **params: float) -> ph.CollisionResult:
-    p = ph.ContactParams(**params)
-    return ph.collide(ph.dimer(1.0), ph.dimer(1.0), 1.111, rng=np.random.default_rng(seed),
-                      mode="fast", params=p)  # fmt: skip
+    return dimer_collision(seed, ph.ContactParams(**params))  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("every", (0, 4))
@@ -51,9 +52,7 @@ def test_elastic_hertz_limit(g: float) -> None:
     res = _head_on(g, steps_per_contact=400, dt_max=1e-4, gamma_n=0.0, fast_dt_factor=1.0,
                    fast_coulomb_every=0)  # a trace row every step
     assert restitution(res, g) == pytest.approx(1.0, abs=1e-5)
-    assert contact_duration(res) == pytest.approx(
-        3.2181 * (M_EFF / RHO_H) ** 0.4 * g**-0.2, rel=0.005
-    )
+    assert contact_duration(res) == pytest.approx(elastic_contact_time(g), rel=0.005)
 
 
 @pytest.mark.parametrize("g", [0.1, 1.0, 3.0, 10.0])
