@@ -105,6 +105,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_verlet3": ("fast", {**_NC25, "fast_rigid_after_recede": True,
                               "slider_dt_fraction": 0.5, "fast_dt_factor": 3.0,
                               "fast_verlet": True}),
+    # the default with the internal motion of separated fragments damped at 1 / tau
+    "fast_relax": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
+                            "fast_relax_rate": 1.0}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

@@ -66,6 +66,8 @@ def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
         # velocity Verlet instead of the midpoint method, at the step rule x 2 and x 3
         "fast_verlet": ("fast", ph.ContactParams(fast_verlet=True)),
         "fast_verlet3": ("fast", ph.ContactParams(fast_verlet=True, fast_dt_factor=3.0)),
+        # the default with the internal motion of separated fragments damped at 1 / tau
+        "fast_relax": ("fast", ph.ContactParams(fast_relax_rate=1.0)),
     }
     return modes
 
@@ -165,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --population: only pairs of at least this many particles")
     ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
                     default=[m for m in MODE_NAMES
-                             if not m.startswith(("fast_dt3", "fast_verlet"))],  # fmt: skip
+                             if not m.startswith(("fast_dt3", "fast_verlet", "fast_relax"))],  # fmt: skip
                     help="modes to run; paper mode (the reference) is always among them")
     ap.add_argument("--pool", type=Path, nargs="+",
                     help="compare the collisions recorded in these --json files of earlier "

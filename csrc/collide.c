@@ -238,6 +238,21 @@ static int may_freeze_quiet(hyb_ws *w, const hyb_params *p, int settled, double 
     return 2;
 }
 
+/* fast_relax_rate: is the outcome of the collision decided, so that the fragments' internal
+ * motion may be damped?  There are several fragments, every gap is beyond the switch gap and
+ * every pair recedes unbound (section 7); latched in *latched_nf until the count of
+ * fragments changes.  Not a single fragment: a slow bounce of large agglomerates stays one
+ * fragment for several tau, and damping it then turned bounces into mergers. */
+static int outcome_decided(hyb_ws *w, const hyb_params *p, int *latched_nf) {
+    const int nf = w->nfrag;
+    if (nf != *latched_nf) *latched_nf = 0;
+    if (nf < 2) return 0;
+    if (!*latched_nf && hyb_fragments_min_gap(w) > p->switch_gap &&
+        hyb_fragments_separated(w, HYB_END_UNBOUND))
+        *latched_nf = nf;
+    return *latched_nf == nf;
+}
+
 static int touching_between_bodies(const hyb_ws *w) {
     const int n = w->n;
     for (int c = 0; c < w->nc; c++) {
@@ -330,6 +345,9 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
 
     const double t_cap = p->t_cap_factor * d_init / v_init;
     double t = 0.0, t_quiet = -1.0, t_quiet_all = -1.0, wall0 = now(), thaw_gap = p->switch_gap;
+    const int relax = fast && p->fast_relax_rate > 0;
+    double t_synced = 0.0; /* fast_relax_rate: the last synchronised state */
+    int relax_nf = 0;      /* the count of fragments when the outcome was decided, or 0 */
     long steps = 0, trace_next = s->trace_every;
     int rigid = 0; /* 1, or 2: entered with the lower hysteresis after t_r */
     /* after t_r, the lower hysteresis of may_freeze_quiet until a rigid phase entered with
@@ -363,6 +381,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             wall0 = now();
             out->wall_rigid += wall0 - w_enter;
             hyb_fragments(&w);
+            t_synced = t;
             if (why == HYB_PHASE_NOMEM) FAIL(HYB_ERR_NOMEM, "out of memory (rigid phase)");
             if (why == HYB_PHASE_NUMERIC)
                 FAIL(HYB_ERR_NUMERIC, "rigid-body integration failed at t = %g", t);
@@ -408,6 +427,14 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (w.fz.enabled && !hyb_frozen_update(&w, p, t)) FAIL(HYB_ERR_NOMEM, "out of memory");
         if (isnan(out->first_contact_time) && touching_between_bodies(&w))
             out->first_contact_time = t;
+        /* fast_relax_rate: once the outcome is decided, the fragments' internal motion decays
+         * at that rate, exactly over the time since the last synchronised state */
+        if (relax && !isnan(out->first_contact_time) &&
+            outcome_decided(&w, p, &relax_nf)) {
+            hyb_fragments_relax(&w, exp(-p->fast_relax_rate * (t - t_synced)));
+            w.verlet.valid = 0; /* the dashpots' forces were those of the velocities before */
+        }
+        t_synced = t;
         /* section 7: t_r is the first time the fragments have separated (every pair
          * receding, and unbound unless end_rule is RECEDING) and, for a single fragment or
          * with end_rule SETTLED, all have been quiescent for temperature_window.  Contacts

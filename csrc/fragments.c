@@ -114,12 +114,12 @@ int hyb_fragments_separated(hyb_ws *w, int rule) {
     return 1;
 }
 
-void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
-    /* one pass for all fragments: angular momentum and inertia about each CoM, then each
-     * particle's kinetic energy in its fragment's co-moving, co-rotating frame (section 6) */
+/* Per fragment f, its rigid angular velocity Omega_f = I_f^-1 L_f about its CoM (spins
+ * included: I_P in I and in L) into acc + 15 f + 12, NaN where I_f is singular.  acc
+ * holds L (3), I (9), Omega (3) per fragment. */
+static void fragment_frames(hyb_ws *w, double *acc) {
     const int n = w->n, nf = w->nfrag;
     const double *u = w->u;
-    double *acc = w->fscratch; /* per fragment: L (3), I (9), Omega (3) */
     memset(acc, 0, 15 * (size_t)nf * sizeof(double));
     for (int k = 0; k < n; k++) {
         const double *fr = w->frag + 7 * w->label[k];
@@ -138,14 +138,23 @@ void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
     }
     for (int f = 0; f < nf; f++) {
         double *L = acc + 15 * f, Iinv[9];
-        tmax[f] = 0.0;
-        if (!m3_inverse(L + 3, Iinv)) {
-            tmax[f] = INFINITY;
-            continue;
-        }
-        m3_apply(Iinv, L, L + 12);
+        if (m3_inverse(L + 3, Iinv))
+            m3_apply(Iinv, L, L + 12);
+        else
+            L[12] = L[13] = L[14] = NAN;
     }
+}
+
+void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
+    /* one pass for all fragments: angular momentum and inertia about each CoM, then each
+     * particle's kinetic energy in its fragment's co-moving, co-rotating frame (section 6) */
+    const int n = w->n, nf = w->nfrag;
+    const double *u = w->u;
+    double *acc = w->fscratch;
+    fragment_frames(w, acc);
+    for (int f = 0; f < nf; f++) tmax[f] = isnan(acc[15 * f + 12]) ? INFINITY : 0.0;
     for (int k = 0; k < n; k++) {
+        if (isnan(acc[15 * w->label[k] + 12])) continue;
         const double *fr = w->frag + 7 * w->label[k], *Om = acc + 15 * w->label[k] + 12;
         double s[3], oxs[3], e = 0.0;
         for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
@@ -156,6 +165,28 @@ void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
             e += 0.5 * dv * dv + 0.5 * HYB_I_P * dw * dw;
         }
         if (!(e <= tmax[w->label[k]])) tmax[w->label[k]] = e;
+    }
+}
+
+void hyb_fragments_relax(hyb_ws *w, double factor) {
+    /* every particle's velocity and spin in its fragment's co-moving, co-rotating frame
+     * times factor: v_k <- V + Omega x s_k + factor (v_k - V - Omega x s_k), w_k <- Omega +
+     * factor (w_k - Omega).  The internal motion carries no momentum (V is the mean) and no
+     * angular momentum (Omega = I^-1 L, spins included), so both are kept exactly. */
+    const int n = w->n;
+    double *u = w->u, *acc = w->fscratch;
+    fragment_frames(w, acc);
+    for (int k = 0; k < n; k++) {
+        if (isnan(acc[15 * w->label[k] + 12])) continue; /* not reached: I >= I_P */
+        const double *fr = w->frag + 7 * w->label[k], *Om = acc + 15 * w->label[k] + 12;
+        double s[3], oxs[3];
+        for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
+        v3_cross(Om, s, oxs);
+        for (int a = 0; a < 3; a++) {
+            double rigid = fr[4 + a] + oxs[a];
+            u[(3 + a) * n + k] = rigid + factor * (u[(3 + a) * n + k] - rigid);
+            u[(6 + a) * n + k] = Om[a] + factor * (u[(6 + a) * n + k] - Om[a]);
+        }
     }
 }
 

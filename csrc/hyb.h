@@ -73,6 +73,10 @@ typedef struct {
     int fast_verlet;                 /* fast mode: 1: the resolved phase by velocity Verlet
                                         (kick-drift-kick, one force evaluation per step,
                                         integrate.c); 0: the explicit midpoint method */
+    double fast_relax_rate;          /* fast mode: > 0: once the fragments recede unbound
+                                        beyond the switch gap (collide.c), their internal
+                                        motion decays at this rate [1/tau] on top of the
+                                        contact laws; 0 (default): the contact laws alone */
     int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
                                         freeze_distance_factor x rho_max and refreezes only
                                         beyond it (the paper's window); 0: switch gap only */

@@ -181,6 +181,9 @@ int hyb_fragments_separated(hyb_ws *w, int rule);
 int hyb_fragments_all_quiet(hyb_ws *w, double temperature);
 void hyb_fragments_temperatures(hyb_ws *w, double *tmax);
 int hyb_fragments_isolated(hyb_ws *w, double factor);
+/* every fragment's internal motion (velocities and spins in its co-moving, co-rotating
+ * frame) times factor; momentum and angular momentum kept */
+void hyb_fragments_relax(hyb_ws *w, double factor);
 
 /* freeze.c: paper-mode freezing (section 6) */
 int hyb_frozen_alloc(hyb_ws *w);

@@ -45,6 +45,7 @@ void hyb_params_default(hyb_params *p) {
     p->fast_coulomb_every = 0;     /* fast mode: Coulomb inside the midpoint step */
     p->fast_rigid_after_recede = 0;
     p->fast_verlet = 0;            /* fast mode: the midpoint step, as paper mode */
+    p->fast_relax_rate = 0.0;      /* fast mode: relaxation by the contact laws alone */
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;
@@ -116,6 +117,8 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
     CHECK(p->fast_verlet == 0 || p->fast_verlet == 1, "fast_verlet", p->fast_verlet);
     /* classic SDS resets its springs after each step from the midpoint state (contacts.c) */
     CHECK(!p->fast_verlet || !p->classic_sds, "fast_verlet", p->fast_verlet);
+    CHECK(isfinite(p->fast_relax_rate) && p->fast_relax_rate >= 0, "fast_relax_rate",
+          p->fast_relax_rate);
     CHECK(p->dt_normal_speed == 0 || p->dt_normal_speed == 1, "dt_normal_speed",
           p->dt_normal_speed);
     CHECK(isfinite(p->freeze_distance_factor) && p->freeze_distance_factor >= 1,

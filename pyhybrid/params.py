@@ -126,6 +126,15 @@ class ContactParams:
         angular momentum conserved to round-off (README "Collision modes").  False
         (default): the explicit midpoint method of physics.md section 5, two evaluations per
         step.  Not with classic_sds; paper mode always uses the midpoint method.
+    fast_relax_rate : fast mode: > 0: once the outcome of a collision is decided (several
+        fragments, every gap beyond the switch gap, every pair receding and unbound,
+        section 7), the internal motion of every fragment (velocities and spins in its
+        co-moving, co-rotating frame) decays at this rate [1/tau] on top of the contact
+        laws, which keeps its momentum and angular momentum exactly, until the count of
+        fragments changes.  An acceleration beyond the paper for the slow relaxation of hot
+        fragments that the end rule waits for (README "Collision modes"); never for a
+        single fragment, whose slow bounces it would turn into mergers.  0 (default): the
+        contact laws alone.  Paper mode always uses 0.
     fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
         section 7: every fragment quiescent, receding and unbound, so the outcome is
         settled), the fragments move as rigid bodies to end_factor x t_r as soon as every
@@ -178,6 +187,7 @@ class ContactParams:
     fast_paper_thaw: bool = False
     fast_rigid_after_recede: bool = True
     fast_verlet: bool = False
+    fast_relax_rate: float = 0.0
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3
@@ -232,7 +242,8 @@ class ContactParams:
         becomes False in paper mode (the paper's step rule) and True in fast mode; in fast
         mode ``dt_max`` and ``slider_dt_fraction`` become ``fast_dt_factor`` times theirs and
         ``steps_per_contact`` becomes ``steps_per_contact / fast_dt_factor`` (and the factor
-        1); in paper mode ``fast_coulomb_every`` becomes 0 and ``fast_verlet`` False.
+        1); in paper mode ``fast_coulomb_every`` and ``fast_relax_rate`` become 0 and
+        ``fast_verlet`` False.
 
         Raises
         ------
@@ -249,7 +260,7 @@ class ContactParams:
                           steps_per_contact=self.steps_per_contact / self.fast_dt_factor,
                           fast_dt_factor=1.0)  # fmt: skip
         if mode == "paper":
-            out = replace(out, fast_coulomb_every=0, fast_verlet=False)
+            out = replace(out, fast_coulomb_every=0, fast_verlet=False, fast_relax_rate=0.0)
         return out
 
     def as_dict(self) -> dict[str, float | bool | str | None]:
