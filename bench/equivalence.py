@@ -73,6 +73,8 @@ def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
 
 
 MODE_NAMES = tuple(all_modes())
+#: variants run only when asked for (--modes)
+OPTIONS_NOT_ADOPTED = ("fast_dt3", "fast_verlet", "fast_relax")
 
 
 def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:
@@ -166,8 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-particles", type=int, default=0,
                     help="with --population: only pairs of at least this many particles")
     ap.add_argument("--modes", nargs="+", choices=MODE_NAMES,
-                    default=[m for m in MODE_NAMES
-                             if not m.startswith(("fast_dt3", "fast_verlet", "fast_relax"))],  # fmt: skip
+                    default=[m for m in MODE_NAMES if not m.startswith(OPTIONS_NOT_ADOPTED)],
                     help="modes to run; paper mode (the reference) is always among them")
     ap.add_argument("--pool", type=Path, nargs="+",
                     help="compare the collisions recorded in these --json files of earlier "

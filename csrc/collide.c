@@ -337,7 +337,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
     out->dt_min = dt_top;
     out->rigid_steps = 0;
     out->n_freeze = out->n_unfreeze = 0;
-    out->rigid_time = out->wall_dem = out->wall_rigid = 0.0;
+    out->rigid_time = out->relax_time = out->wall_dem = out->wall_rigid = 0.0;
     const int fast = s->mode == HYB_MODE_FAST;
     if (s->mode != HYB_MODE_PAPER && !fast) FAIL(HYB_ERR_INPUT, "unknown mode %d", s->mode);
     w.split.every = fast ? p->fast_coulomb_every : 0; /* paper mode: the midpoint step */
@@ -432,6 +432,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
         if (relax && !isnan(out->first_contact_time) &&
             outcome_decided(&w, p, &relax_nf)) {
             hyb_fragments_relax(&w, exp(-p->fast_relax_rate * (t - t_synced)));
+            out->relax_time += t - t_synced;
             w.verlet.valid = 0; /* the dashpots' forces were those of the velocities before */
         }
         t_synced = t;

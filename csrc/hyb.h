@@ -156,6 +156,7 @@ typedef struct {
     long rigid_steps;          /* adaptive steps of the rigid-body phases (fast mode) */
     int n_freeze, n_unfreeze;  /* hand-overs between the resolved DEM and rigid phases */
     double rigid_time;         /* simulated time spent in rigid phases [tau] */
+    double relax_time;         /* resolved time with the fast_relax_rate damping on [tau] */
     double wall_dem, wall_rigid; /* wall-clock seconds in the two kinds of phase */
     int n_trace;               /* trace rows written */
     char message[HYB_MSG_LEN];

@@ -296,6 +296,7 @@ def collide_raw(
         "n_freeze": int(out.n_freeze),
         "n_unfreeze": int(out.n_unfreeze),
         "rigid_time": out.rigid_time,
+        "relax_time": out.relax_time,
         "wall_time_resolved": out.wall_dem,
         "wall_time_rigid": out.wall_rigid,
         "energies_initial": dict(zip(ENERGY_NAMES, list(out.energy_initial), strict=True)),
