@@ -10,8 +10,9 @@ contact parameters stored in the file ("as stored") and with ``--set FIELD=VALUE
 more with those changed.  It prints, per mode: collisions that ran the DEM, resolved steps,
 resolved wall time and its cost per step [us] (the core's own clock), the wall time of the
 whole calls, and the mean N_DEM weighted by steps; then the wall-time ratios measured in the
-same run; and a SHA-1 digest of every collision's outcome (fragment sizes, steps, final
-positions and velocities).
+same run; a SHA-1 digest of every collision's outcome (fragment sizes, steps, final
+positions and velocities); and with ``--set``, how many outcomes (sorted fragment sizes)
+the changed setting changes, into more or into fewer fragments.
 Two builds give the same digest exactly when they compute bitwise the same collisions,
 which is how a change meant to be bitwise neutral is checked.
 
@@ -81,6 +82,7 @@ def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
     (seed, c)."""
     backend = DemBackend(contact, mode, config.cross_section_extent)
     digest = hashlib.sha1()
+    outcomes: list[list[int] | None] = []  # sorted fragment sizes, None: no collision
     ran = steps = n_weighted = 0
     wall_dem = 0.0
     t0 = time.perf_counter()
@@ -90,7 +92,9 @@ def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
             res = backend.run(aggs[i], aggs[j], v, rng)
         except NoCollision:
             digest.update(b"none")
+            outcomes.append(None)
             continue
+        outcomes.append(sorted((f.size for f in res.fragments), reverse=True))
         ran += 1
         s = int(res.stats["resolved_steps"])
         steps += s
@@ -106,7 +110,16 @@ def replay(aggs: list[Agglomerate], pairs: list[tuple[int, int, float]],
             "wall_s": wall, "wall_resolved_s": wall_dem,
             "us_per_step": 1e6 * wall_dem / steps if steps else None,
             "n_dem_step_weighted": n_weighted / steps if steps else None,
-            "digest": digest.hexdigest()}  # fmt: skip
+            "outcomes": outcomes, "digest": digest.hexdigest()}  # fmt: skip
+
+
+def outcome_changes(a: list[list[int] | None], b: list[list[int] | None]) -> dict[str, int]:
+    """Collisions whose sorted fragment sizes differ between two replays of the same draws,
+    and of those the ones with more and with fewer fragments in ``b``."""
+    pairs = [(x, y) for x, y in zip(a, b, strict=True) if x is not None and y is not None]
+    return {"changed": sum(x != y for x, y in pairs),
+            "more_fragments": sum(len(y) > len(x) for x, y in pairs),
+            "fewer_fragments": sum(len(y) < len(x) for x, y in pairs)}  # fmt: skip
 
 
 def _override(text: str) -> tuple[str, Any]:
@@ -250,6 +263,12 @@ def main(argv: list[str] | None = None) -> int:
             f"wall time ({r['mode']}, {r['setting']}) / ({rows[0]['mode']}, "
             f"{rows[0]['setting']}): {r['wall_s'] / rows[0]['wall_s']:.2f}"
         )
+    for r in rows[len(args.modes):]:  # the changed setting against the stored one, per mode
+        ref = next(q for q in rows if q["mode"] == r["mode"])
+        c = outcome_changes(ref["outcomes"], r["outcomes"])
+        print(f"outcomes ({r['mode']}, {r['setting']}) against as stored: {c['changed']} of "
+              f"{r['ran_dem']} changed ({c['more_fragments']} into more fragments, "
+              f"{c['fewer_fragments']} into fewer)")
     if args.json:
         Path(args.json).write_text(json.dumps({
             "command": " ".join(["bench/replay_collisions.py", *(argv or sys.argv[1:])]),

@@ -138,8 +138,15 @@ def test_replay_collisions_quick(tmp_path: Path) -> None:
     assert [(r["mode"], r["setting"]) for r in rec["rows"]] == [
         ("fast", "as stored"), ("paper", "as stored"),
         ("fast", "fast_dt_factor=1.0"), ("paper", "fast_dt_factor=1.0")]  # fmt: skip
-    # paper mode ignores the fast-mode step factor: bitwise the same collisions
+    # paper mode ignores the fast-mode step factor: bitwise the same collisions, the same
+    # outcomes, so no outcome changed
     assert rec["rows"][1]["digest"] == rec["rows"][3]["digest"]
+    assert rec["rows"][1]["outcomes"] == rec["rows"][3]["outcomes"]
+    mod = runpy.run_path(str(BENCH / "replay_collisions.py"), run_name="replay_collisions")
+    same = mod["outcome_changes"](rec["rows"][1]["outcomes"], rec["rows"][3]["outcomes"])
+    assert same == {"changed": 0, "more_fragments": 0, "fewer_fragments": 0}
+    assert mod["outcome_changes"]([[2, 2], None, [4]], [[4], [4], [2, 1, 1]]) == {
+        "changed": 2, "more_fragments": 1, "fewer_fragments": 1}  # fmt: skip
     for r in rec["rows"]:
         assert r["collisions"] == 4 and 0 <= r["ran_dem"] <= 4 and len(r["digest"]) == 40
     # the same collisions give the same digest: the replay is deterministic
