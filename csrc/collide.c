@@ -247,8 +247,9 @@ static int outcome_decided(hyb_ws *w, const hyb_params *p, int *latched_nf) {
     const int nf = w->nfrag;
     if (nf != *latched_nf) *latched_nf = 0;
     if (nf < 2) return 0;
-    if (!*latched_nf && hyb_fragments_min_gap(w) > p->switch_gap &&
-        hyb_fragments_separated(w, HYB_END_UNBOUND))
+    /* cheapest test first: receding is O(fragments^2), the gap and the energies O(n^2) */
+    if (!*latched_nf && hyb_fragments_separated(w, HYB_END_RECEDING) &&
+        hyb_fragments_min_gap(w) > p->switch_gap && hyb_fragments_separated(w, HYB_END_UNBOUND))
         *latched_nf = nf;
     return *latched_nf == nf;
 }
