@@ -76,8 +76,8 @@ def test_damping_keeps_momentum_and_angular_momentum_exactly() -> None:
 
 def test_a_single_fragment_is_never_damped() -> None:
     """A merger relaxes by the contact laws alone: damping a single fragment would also
-    damp a slow bounce in progress (on replayed collisions of 100-200 particles it turned two
-    of 40 bounces into mergers)."""
+    damp a slow bounce in progress (on 40 replayed collisions of 100-270 particles it turned
+    three outcomes into mergers)."""
     base, res = run(3), run(3, fast_relax_rate=2.0)
     assert [f.size for f in base.fragments] == [24]
     assert res.stats["resolved_steps"] == base.stats["resolved_steps"]
