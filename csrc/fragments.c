@@ -177,7 +177,7 @@ void hyb_fragments_relax(hyb_ws *w, double factor) {
     double *u = w->u, *acc = w->fscratch;
     fragment_frames(w, acc);
     for (int k = 0; k < n; k++) {
-        if (isnan(acc[15 * w->label[k] + 12])) continue; /* not reached: I >= I_P */
+        if (isnan(acc[15 * w->label[k] + 12])) continue; /* never in practice: I >= I_P */
         const double *fr = w->frag + 7 * w->label[k], *Om = acc + 15 * w->label[k] + 12;
         double s[3], oxs[3];
         for (int a = 0; a < 3; a++) s[a] = u[a * n + k] - fr[1 + a];
