@@ -80,6 +80,8 @@ _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.
          "slider_dt_fraction": 0.25}  # fmt: skip
 _NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
          "fast_coulomb_every": 4, "slider_dt_fraction": 0.25}  # fmt: skip
+#: today's fast-mode default (fast_slider2), the base of the candidate variants
+_DEFAULT = {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -91,23 +93,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
     "fast_split4_nc25": ("fast", {**_NC25, "fast_rigid_after_recede": False}),
     "fast_rigid_tr": ("fast", {**_NC25, "fast_rigid_after_recede": True}),
-    "fast_slider2": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}),
-    "fast_split8": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                             "fast_coulomb_every": 8}),
-    "fast_gap15": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                            "switch_gap": 1.5}),
+    "fast_slider2": ("fast", _DEFAULT),
+    "fast_split8": ("fast", {**_DEFAULT, "fast_coulomb_every": 8}),
+    "fast_gap15": ("fast", {**_DEFAULT, "switch_gap": 1.5}),
     # the step rule x 3: n_c / 3 = 16.7 steps per contact time, steps up to 3e-3 tau
-    "fast_dt3": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                          "fast_dt_factor": 3.0}),
+    "fast_dt3": ("fast", {**_DEFAULT, "fast_dt_factor": 3.0}),
     # velocity Verlet (one force evaluation per step) at the default step rule and x 3
-    "fast_verlet": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                             "fast_verlet": True}),
-    "fast_verlet3": ("fast", {**_NC25, "fast_rigid_after_recede": True,
-                              "slider_dt_fraction": 0.5, "fast_dt_factor": 3.0,
-                              "fast_verlet": True}),
+    "fast_verlet": ("fast", {**_DEFAULT, "fast_verlet": True}),
+    "fast_verlet3": ("fast", {**_DEFAULT, "fast_dt_factor": 3.0, "fast_verlet": True}),
     # the default with the internal motion of separated fragments damped at 1 / tau
-    "fast_relax": ("fast", {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5,
-                            "fast_relax_rate": 1.0}),
+    "fast_relax": ("fast", {**_DEFAULT, "fast_relax_rate": 1.0}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

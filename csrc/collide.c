@@ -242,7 +242,8 @@ static int may_freeze_quiet(hyb_ws *w, const hyb_params *p, int settled, double 
  * motion may be damped?  There are several fragments, every gap is beyond the switch gap and
  * every pair recedes unbound (section 7); latched in *latched_nf until the count of
  * fragments changes.  Not a single fragment: a slow bounce of large agglomerates stays one
- * fragment for several tau, and damping it then turned bounces into mergers. */
+ * fragment for several tau, and damping it then turned bounces into mergers.  The caller
+ * asks only after the first contact, so the tidal heating of a pass-by is not damped. */
 static int outcome_decided(hyb_ws *w, const hyb_params *p, int *latched_nf) {
     const int nf = w->nfrag;
     if (nf != *latched_nf) *latched_nf = 0;
