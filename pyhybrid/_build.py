@@ -62,13 +62,18 @@ ffibuilder.set_source(
     library_dirs=[f[2:] for f in _pkg_config("--libs-only-L")],
     libraries=[f[2:] for f in _pkg_config("--libs-only-l")],
     # no FMA contraction and no errno from sqrt: the Coulomb loop vectorises and gives the
-    # same bits in every instruction-set clone (csrc/coulomb.c)
+    # same bits in every instruction-set clone (csrc/coulomb.c).  No trapping math (the core
+    # never reads the floating-point exception flags): without it GCC does not turn the
+    # selects of the contact laws into blends without AVX-512's masks, and their loop ran
+    # scalar in the AVX2 clone (csrc/contact.c); every operation and its order, so every
+    # result, stays the same.
     extra_compile_args=[
         "-O3",
         "-std=c11",
         "-fopenmp-simd",
         "-ffp-contract=off",
         "-fno-math-errno",
+        "-fno-trapping-math",
         "-Wall",
         "-Wno-unknown-pragmas",
     ],
