@@ -122,16 +122,46 @@ void hyb_verlet_step(hyb_ws *w, const hyb_params *p, double dt) {
  * Pairwise central impulses at fixed positions conserve linear and angular momentum exactly.
  * Fast mode has no rigid bodies inside the resolved phase, so every particle is soft here.
  */
+enum { NEAR_CHUNK = 32 };
+
+/* hyb_coulomb_pair's arithmetic on a chunk of gathered pairs (d: r_ij, qq: q_i q_j), in
+ * place: d becomes the force on i.  Separate and branch-free so that it vectorises; the
+ * same operations in the same order as the scalar pair, so the same bits. */
+__attribute__((target_clones("avx512f", "avx2", "default")))
+static void near_kernel(int m, double *restrict dx, double *restrict dy, double *restrict dz,
+                        const double *restrict qq) {
+#pragma omp simd
+    for (int k = 0; k < m; k++) {
+        const double r2 = dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k];
+        const double ir = 1.0 / __builtin_sqrt(r2);
+        const double s = qq[k] * ir * ir * ir;
+        dx[k] = s * dx[k];
+        dy[k] = s * dy[k];
+        dz[k] = s * dz[k];
+    }
+}
+
 void hyb_split_near_forces(const hyb_ws *w, const double *u, double sign, double *F) {
     const int n = w->n;
-    for (int c = 0; c < w->split.nn; c++) {
-        int i = w->split.ni[c], j = w->split.nj[c];
-        double f[3];
-        hyb_coulomb_pair(u[i], u[n + i], u[2 * n + i], w->q[i], u[j], u[n + j], u[2 * n + j],
-                         w->q[j], f, f + 1, f + 2);
-        for (int a = 0; a < 3; a++) {
-            F[a * n + i] += sign * f[a];
-            F[a * n + j] -= sign * f[a];
+    const double *x = u, *y = u + n, *z = u + 2 * n;
+    double b[4][NEAR_CHUNK] __attribute__((aligned(64)));
+    for (int c0 = 0; c0 < w->split.nn; c0 += NEAR_CHUNK) {
+        const int m = w->split.nn - c0 < NEAR_CHUNK ? w->split.nn - c0 : NEAR_CHUNK;
+        const int *ic = w->split.ni + c0, *jc = w->split.nj + c0;
+        for (int k = 0; k < m; k++) { /* gather */
+            const int i = ic[k], j = jc[k];
+            b[0][k] = x[i] - x[j];
+            b[1][k] = y[i] - y[j];
+            b[2][k] = z[i] - z[j];
+            b[3][k] = w->q[i] * w->q[j];
+        }
+        near_kernel(m, b[0], b[1], b[2], b[3]);
+        for (int k = 0; k < m; k++) { /* the sums, in pair order */
+            const int i = ic[k], j = jc[k];
+            for (int a = 0; a < 3; a++) {
+                F[a * n + i] += sign * b[a][k];
+                F[a * n + j] -= sign * b[a][k];
+            }
         }
     }
 }
