@@ -69,6 +69,25 @@ static int verlet_rebuild(hyb_ws *w) {
     return 1;
 }
 
+/* Blocks of a chunk of the Verlet list in hyb_candidates_build: r_ij, v_ij, their norms. */
+enum { CDX, CDY, CDZ, CVX, CVY, CVZ, CR, CV, CAND_N };
+enum { CAND_CHUNK = 64 };
+
+/* |r_ij| and |v_ij| of a chunk, vectorised: the same sqrt of the same sums as one pair at a
+ * time, so the same bits. */
+__attribute__((target_clones("avx512f", "avx2", "default")))
+static void pair_distances(int m, double *restrict b, int stride) {
+    const double *restrict dx = b + CDX * stride, *restrict dy = b + CDY * stride,
+                           *restrict dz = b + CDZ * stride, *restrict vx = b + CVX * stride,
+                           *restrict vy = b + CVY * stride, *restrict vz = b + CVZ * stride;
+    double *restrict r = b + CR * stride, *restrict v = b + CV * stride;
+#pragma omp simd
+    for (int k = 0; k < m; k++) {
+        r[k] = sqrt(dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k]);
+        v[k] = sqrt(vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]);
+    }
+}
+
 int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
     const int n = w->n;
     /* the horizon: one step, or one outer step of fast mode's Coulomb splitting, whose
@@ -92,37 +111,54 @@ int hyb_candidates_build(hyb_ws *w, const hyb_params *p, double *g_max) {
         if (!verlet_rebuild(w)) return 0;
     int m = 0, old = 0;
     double g = 0.0;
-    for (int c = 0; c < w->nv; c++) {
-        const int i = w->vi[c], j = w->vj[c];
-        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-        double r = sqrt(dx * dx + dy * dy + dz * dz);
-        double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-        double vrel = sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
-        if (r - 1.0 >= vrel * dt_max) continue;
-        if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
-        w->ci_new[m] = i;
-        w->cj_new[m] = j;
-        double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
-        /* carry the spring of this pair over from the previous list (both sorted) */
-        while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j))) old++;
-        const int carried = old < w->nc && w->ci[old] == i && w->cj[old] == j;
-        if (carried)
-            memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
-        else
-            memset(s, 0, HYB_SPRING_LEN * sizeof(double));
-        if (w->verlet.on) { /* the spring rates of the cached evaluation go with the spring */
-            double *d = w->dsp_new + (size_t)m * HYB_SPRING_LEN;
-            if (carried)
-                memcpy(d, w->dsp + (size_t)old * HYB_SPRING_LEN, HYB_SPRING_LEN * sizeof(double));
-            else
-                memset(d, 0, HYB_SPRING_LEN * sizeof(double));
-            if (!carried && r < 1.0) w->verlet.valid = 0; /* its force is not in the cache */
+    double b[CAND_N][CAND_CHUNK] __attribute__((aligned(64)));
+    for (int c0 = 0; c0 < w->nv; c0 += CAND_CHUNK) {
+        const int mc = w->nv - c0 < CAND_CHUNK ? w->nv - c0 : CAND_CHUNK;
+        for (int k = 0; k < mc; k++) { /* gather the pairs of the Verlet list */
+            const int i = w->vi[c0 + k], j = w->vj[c0 + k];
+            b[CDX][k] = x[i] - x[j];
+            b[CDY][k] = y[i] - y[j];
+            b[CDZ][k] = z[i] - z[j];
+            b[CVX][k] = vx[i] - vx[j];
+            b[CVY][k] = vy[i] - vy[j];
+            b[CVZ][k] = vz[i] - vz[j];
         }
-        /* section 5: g_max from |v_ij|, or from the normal speed (rigid rotation of
-         * touching pairs then does not shorten dt) */
-        double speed = p->dt_normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
-        if (speed > g) g = speed;
-        m++;
+        pair_distances(mc, &b[0][0], CAND_CHUNK);
+        for (int k = 0; k < mc; k++) {
+            const int c = c0 + k, i = w->vi[c], j = w->vj[c];
+            const double dx = b[CDX][k], dy = b[CDY][k], dz = b[CDZ][k];
+            const double dvx = b[CVX][k], dvy = b[CVY][k], dvz = b[CVZ][k];
+            const double r = b[CR][k], vrel = b[CV][k];
+            if (r - 1.0 >= vrel * dt_max) continue;
+            if (m == w->cap && !hyb_ws_reserve(w, 2 * w->cap)) return 0;
+            w->ci_new[m] = i;
+            w->cj_new[m] = j;
+            double *s = w->sp_new + (size_t)m * HYB_SPRING_LEN;
+            /* carry the spring of this pair over from the previous list (both sorted) */
+            while (old < w->nc && (w->ci[old] < i || (w->ci[old] == i && w->cj[old] < j)))
+                old++;
+            const int carried = old < w->nc && w->ci[old] == i && w->cj[old] == j;
+            if (carried)
+                memcpy(s, w->sp + (size_t)old * HYB_SPRING_LEN,
+                       HYB_SPRING_LEN * sizeof(double));
+            else
+                memset(s, 0, HYB_SPRING_LEN * sizeof(double));
+            if (w->verlet.on) { /* the spring rates of the cached evaluation go with it */
+                double *d = w->dsp_new + (size_t)m * HYB_SPRING_LEN;
+                if (carried)
+                    memcpy(d, w->dsp + (size_t)old * HYB_SPRING_LEN,
+                           HYB_SPRING_LEN * sizeof(double));
+                else
+                    memset(d, 0, HYB_SPRING_LEN * sizeof(double));
+                if (!carried && r < 1.0) w->verlet.valid = 0; /* its force is not cached */
+            }
+            /* section 5: g_max from |v_ij|, or from the normal speed (rigid rotation of
+             * touching pairs then does not shorten dt) */
+            double speed =
+                p->dt_normal_speed ? fabs(dvx * dx + dvy * dy + dvz * dz) / r : vrel;
+            if (speed > g) g = speed;
+            m++;
+        }
     }
     /* swap the new list in */
     int *ti = w->ci; w->ci = w->ci_new; w->ci_new = ti;
