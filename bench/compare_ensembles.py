@@ -61,11 +61,13 @@ from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_slider2`` is fast mode with its defaults (the KMC default: switch gap,
+#: ``fast_relax`` is fast mode with its defaults (the KMC default: switch gap,
 #: normal-speed step rule, every step bound x fast_dt_factor 2, the sliders' included,
-#: Coulomb impulses every 4 steps, rigid fragments after t_r); ``fast_split8`` the same with
-#: the impulses every 8 steps, ``fast_gap15`` the default with a switch gap of 1.5 d
-#: (candidates for the next default); ``fast_rigid_tr`` the default
+#: Coulomb impulses every 4 steps, rigid fragments after t_r, separated fragments' internal
+#: motion damped at 1 / tau); ``fast_slider2`` the default before it (the contact laws
+#: alone); ``fast_split8`` that one with the impulses every 8 steps, ``fast_gap15`` with a
+#: switch gap of 1.5 d, and the other variants built on ``_SLIDER2`` (candidates tried
+#: against it); ``fast_rigid_tr`` the default
 #: before it (the sliders' bound not scaled: largest step 1.67e-3 tau, as every older
 #: variant); ``fast_split4_nc25`` the one before that (resolved after t_r down to the
 #: refreeze gap, as every older variant); ``fast_split2`` the one
@@ -74,14 +76,18 @@ from pyhybrid.workflow import charge_labels
 #: inside every step), ``fast_gap_normal_dt`` the one before that (largest step dt_max),
 #: ``fast`` the fast mode soft within the paper's freezing window with the paper's step
 #: rule (the first default).
-_DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
+_DT1 = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False,
+        "fast_relax_rate": 0.0}  # fmt: skip
 _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
          "steps_per_contact": 100.0, "fast_rigid_after_recede": False,
-         "slider_dt_fraction": 0.25}  # fmt: skip
+         "slider_dt_fraction": 0.25, "fast_relax_rate": 0.0}  # fmt: skip
 _NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
-         "fast_coulomb_every": 4, "slider_dt_fraction": 0.25}  # fmt: skip
-#: today's fast-mode default (fast_slider2), the base of the candidate variants
-_DEFAULT = {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}
+         "fast_coulomb_every": 4, "slider_dt_fraction": 0.25, "fast_relax_rate": 0.0}  # fmt: skip
+#: the fast-mode default before the damping (fast_slider2), the base of the variants tried
+#: against it
+_SLIDER2 = {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}
+#: today's fast-mode default (fast_relax), the base of new candidate variants
+_DEFAULT = {**_SLIDER2, "fast_relax_rate": 1.0}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -93,16 +99,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_split4": ("fast", {**_NC50, "fast_coulomb_every": 4}),
     "fast_split4_nc25": ("fast", {**_NC25, "fast_rigid_after_recede": False}),
     "fast_rigid_tr": ("fast", {**_NC25, "fast_rigid_after_recede": True}),
-    "fast_slider2": ("fast", _DEFAULT),
-    "fast_split8": ("fast", {**_DEFAULT, "fast_coulomb_every": 8}),
-    "fast_gap15": ("fast", {**_DEFAULT, "switch_gap": 1.5}),
+    "fast_slider2": ("fast", _SLIDER2),
+    "fast_split8": ("fast", {**_SLIDER2, "fast_coulomb_every": 8}),
+    "fast_gap15": ("fast", {**_SLIDER2, "switch_gap": 1.5}),
     # the step rule x 3: n_c / 3 = 16.7 steps per contact time, steps up to 3e-3 tau
-    "fast_dt3": ("fast", {**_DEFAULT, "fast_dt_factor": 3.0}),
+    "fast_dt3": ("fast", {**_SLIDER2, "fast_dt_factor": 3.0}),
     # velocity Verlet (one force evaluation per step) at the default step rule and x 3
-    "fast_verlet": ("fast", {**_DEFAULT, "fast_verlet": True}),
-    "fast_verlet3": ("fast", {**_DEFAULT, "fast_dt_factor": 3.0, "fast_verlet": True}),
-    # the default with the internal motion of separated fragments damped at 1 / tau
-    "fast_relax": ("fast", {**_DEFAULT, "fast_relax_rate": 1.0}),
+    "fast_verlet": ("fast", {**_SLIDER2, "fast_verlet": True}),
+    "fast_verlet3": ("fast", {**_SLIDER2, "fast_dt_factor": 3.0, "fast_verlet": True}),
+    # the internal motion of separated fragments damped at 1 / tau: today's default
+    "fast_relax": ("fast", _DEFAULT),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

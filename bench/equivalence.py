@@ -29,6 +29,7 @@ import platform
 import sys
 import time
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +45,11 @@ from replay_collisions import draw_pairs  # noqa: E402
 def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
     """Every collision mode this study can compare: name -> (collide mode, parameters)."""
     p = ph.ContactParams()
-    # the paper's midpoint step, and the resolved departure after t_r down to the refreeze gap
-    paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False}
+    no_relax = ph.ContactParams(fast_relax_rate=0.0)
+    # the paper's midpoint step, the resolved departure after t_r down to the refreeze gap,
+    # and the relaxation by the contact laws alone
+    paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False,
+                  "fast_relax_rate": 0.0}  # fmt: skip
     modes = {
         "paper": ("paper", p),  # the paper's method: resolved DEM with freezing
         "no_freezing": ("paper", ph.ContactParams(freezing=False)),
@@ -59,22 +63,22 @@ def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
                                               **paper_step)),  # fmt: skip
         "fast_gap_normal_dt": ("fast", ph.ContactParams(**paper_step)),
         # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting,
-        # rigid after t_r beyond the switch gap)
+        # rigid after t_r beyond the switch gap, separated fragments damped at 1 / tau)
         "fast_default": ("fast", p),
-        # the step rule x 3, not adopted (README "Collision modes")
-        "fast_dt3": ("fast", ph.ContactParams(fast_dt_factor=3.0)),
+        # the default before the damping: the contact laws alone (README "Collision modes")
+        "fast_no_relax": ("fast", no_relax),
+        # on that one: the step rule x 3, not adopted
+        "fast_dt3": ("fast", replace(no_relax, fast_dt_factor=3.0)),
         # velocity Verlet instead of the midpoint method, at the step rule x 2 and x 3
-        "fast_verlet": ("fast", ph.ContactParams(fast_verlet=True)),
-        "fast_verlet3": ("fast", ph.ContactParams(fast_verlet=True, fast_dt_factor=3.0)),
-        # the default with the internal motion of separated fragments damped at 1 / tau
-        "fast_relax": ("fast", ph.ContactParams(fast_relax_rate=1.0)),
+        "fast_verlet": ("fast", replace(no_relax, fast_verlet=True)),
+        "fast_verlet3": ("fast", replace(no_relax, fast_verlet=True, fast_dt_factor=3.0)),
     }
     return modes
 
 
 MODE_NAMES = tuple(all_modes())
 #: variants run only when asked for (--modes)
-OPTIONS_NOT_ADOPTED = ("fast_dt3", "fast_verlet", "fast_relax")
+OPTIONS_NOT_ADOPTED = ("fast_dt3", "fast_verlet", "fast_no_relax")
 
 
 def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:

@@ -137,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     rn.add_argument("start", type=Path, nargs="?", help="population file to branch from")
     rn.add_argument("--variants", nargs="+", choices=list(VARIANTS),
                     default=["fast_slider2", "fast_dt3"],
-                    help="the first is the reference (default: today's fast-mode default)")
+                    help="the first is the reference (default: fast_slider2, the fast-mode "
+                         "default before fast_relax_rate, against the step rule x 3 on it)")
     rn.add_argument("--branches", type=int, default=6, help="per variant")
     rn.add_argument("--years", type=float, default=20.0, help="length of the window [yr]")
     rn.add_argument("--outputs", type=int, default=20, help="output times in the window")

@@ -126,16 +126,16 @@ class ContactParams:
         angular momentum conserved to round-off (README "Collision modes").  False
         (default): the explicit midpoint method of physics.md section 5, two evaluations per
         step.  Not with classic_sds; paper mode always uses the midpoint method.
-    fast_relax_rate : fast mode: > 0: once the outcome of a collision is decided (after the
-        first contact, several fragments, every gap beyond the switch gap, every pair
-        receding and unbound, section 7), the internal motion of every fragment
+    fast_relax_rate : fast mode: > 0 (default 1): once the outcome of a collision is
+        decided (after the first contact, several fragments, every gap beyond the switch
+        gap, every pair receding and unbound, section 7), the internal motion of every fragment
         (velocities and spins in its co-moving, co-rotating frame, section 6) decays at this
         rate [1/tau] on top of the contact laws, which keeps its momentum and angular
         momentum exactly, until the count of fragments changes.  An acceleration beyond the
         paper for the slow relaxation of hot fragments that the end rule waits for (README
         "Collision modes"); never for a single fragment, whose slow bounces it would turn
-        into mergers, nor for a pass-by.  0 (default): the contact laws alone.  Paper mode
-        always uses 0.
+        into mergers, nor for a pass-by.  0: the contact laws alone (the default before
+        it).  Paper mode always uses 0.
     fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
         section 7: every fragment quiescent, receding and unbound, so the outcome is
         settled), the fragments move as rigid bodies to end_factor x t_r as soon as every
@@ -188,7 +188,7 @@ class ContactParams:
     fast_paper_thaw: bool = False
     fast_rigid_after_recede: bool = True
     fast_verlet: bool = False
-    fast_relax_rate: float = 0.0
+    fast_relax_rate: float = 1.0
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3

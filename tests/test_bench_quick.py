@@ -298,15 +298,16 @@ def test_coulomb_kernel_quick(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.skipif(not (BENCH.parent / ".git").exists(), reason="needs the git checkout")
 def test_compare_builds_quick(capsys: pytest.CaptureFixture[str]) -> None:
     """HEAD is exported, built and replayed beside this tree (timings not looked at).  Where
-    the core's sources are HEAD's (a clean checkout, as in CI) the two builds must compute
-    bitwise the same collisions."""
+    the core's and the package's sources are HEAD's (a clean checkout, as in CI) the two
+    builds must compute bitwise the same collisions (each runs its own package, whose
+    defaults are part of what it computes)."""
     _run("compare_builds.py", "HEAD", "--quick", "--repeats", "1")
     out = capsys.readouterr().out
     rows = [line.split(" | ") for line in out.splitlines() if line.startswith("0 | ")]
     assert [r[1] for r in rows] == ["base", "this tree"]
     assert all(int(r[2]) > 0 for r in rows)  # both ran the DEM
     same_sources = subprocess.run(["git", "-C", str(BENCH.parent), "diff", "--quiet", "HEAD",
-                                   "--", "csrc", "pyhybrid/_build.py"]).returncode == 0
+                                   "--", "csrc", "pyhybrid", "bench"]).returncode == 0
     if same_sources:
         assert rows[0][2] == rows[1][2] and "digests: equal" in out
 

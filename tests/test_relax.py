@@ -19,8 +19,8 @@ def pair(seed: int) -> tuple[ph.Agglomerate, ph.Agglomerate]:
 
 def run(seed: int, mode: str = "fast", **params: float | bool) -> ph.CollisionResult:
     """Two 12-particle ballistic agglomerates at v = 2 d/tau, traced every step.  Seed 2
-    bounces into 11 + 13 particles (9856 resolved steps with the contact laws alone, 5648
-    with fast_relax_rate 1); seed 3 merges."""
+    bounces into 11 + 13 particles (9856 resolved steps with the contact laws alone,
+    fast_relax_rate 0; 5648 with the default 1); seed 3 merges."""
     a, b = pair(seed)
     return ph.collide(a, b, 2.0, rng=np.random.default_rng(seed), mode=mode,
                       params=ph.ContactParams(**params), trace_every=1)  # type: ignore[arg-type]
@@ -49,7 +49,7 @@ def test_damping_adds_its_rate_to_the_decay_of_the_internal_motion() -> None:
     potential) and 2 r (motion without a restoring force, whose kinetic energy falls as
     exp(-2 r t)).  Seen: 0.44 / tau with the contact laws alone, 2.66 and 4.85 with r = 1
     and 2: the slow swinging of loosely bound particles, close to 2 r."""
-    natural = decay_rate(run(2))
+    natural = decay_rate(run(2, fast_relax_rate=0.0))
     assert 0.0 < natural < 1.0
     for r in (1.0, 2.0):
         res = run(2, fast_relax_rate=r)
@@ -65,7 +65,7 @@ def test_damping_keeps_momentum_and_angular_momentum_exactly() -> None:
     centre of mass (spins included), no angular momentum, so the damping keeps both to
     round-off.  Velocity Verlet conserves the angular momentum to round-off itself, so any
     error seen here would be the damping's."""
-    base = run(2, fast_verlet=True)
+    base = run(2, fast_verlet=True, fast_relax_rate=0.0)
     res = run(2, fast_verlet=True, fast_relax_rate=2.0)
     assert res.stats["resolved_steps"] < base.stats["resolved_steps"]  # it acted
     s = res.stats
@@ -78,7 +78,7 @@ def test_a_single_fragment_is_never_damped() -> None:
     """A merger relaxes by the contact laws alone: damping a single fragment would also
     damp a slow bounce in progress (on 40 replayed collisions of 100-270 particles it turned
     three outcomes into mergers)."""
-    base, res = run(3), run(3, fast_relax_rate=2.0)
+    base, res = run(3, fast_relax_rate=0.0), run(3, fast_relax_rate=2.0)
     assert [f.size for f in base.fragments] == [24]
     assert res.stats["resolved_steps"] == base.stats["resolved_steps"]
     assert res.stats["relax_time"] == base.stats["relax_time"] == 0.0
