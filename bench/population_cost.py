@@ -53,9 +53,14 @@ step does a little more contact work than an approach step; the O(N^2) Coulomb s
 step is the same).  The trace costs one energy evaluation every K steps (about 1 / (4 K) of
 the resolved time) and a fixed buffer per collision (in the "core setup/outputs" row).
 
+``--compare A.json B.json`` runs nothing: for every charge and mode in both records (two
+builds or settings run side by side) it prints the wall time [s] and the resolved steps of
+each to every 10 yr and to the last time both reached, and A / B of each.
+
 Nothing is asserted about timings.  The machine's load shows in every number: run it alone.
 
     python bench/population_cost.py                        # 3 charges x 2 modes x 600 s
+    python bench/population_cost.py --compare before.json after.json
     python bench/population_cost.py --charges 1.1 0.9 --budget-s 300 \\
         --json population_cost.json --figure population_cost_fig2.png
     python bench/population_cost.py --quick --json cost.json --figure fig2.png
@@ -451,6 +456,43 @@ def recs_every(run: Run) -> int:
     return int(be.trace_every) if isinstance(be, RecordingBackend) else 0
 
 
+def wall_at(r: dict[str, Any], tc: float) -> float:
+    """Wall time [s] of run record ``r`` up to simulated time ``tc`` [yr] (its setup
+    included), interpolated between events."""
+    tt = np.asarray(r["events_table"]["time_yr"])
+    ww = r["setup_s"] + np.cumsum(r["events_table"]["wall_s"])
+    return float(np.interp(tc, np.concatenate([[0.0], tt]),
+                           np.concatenate([[r["setup_s"]], ww])))  # fmt: skip
+
+
+def steps_at(r: dict[str, Any], tc: float) -> int:
+    """Resolved DEM steps of run record ``r`` in its events up to ``tc`` [yr]."""
+    tt = np.asarray(r["events_table"]["time_yr"])
+    return int(np.sum(np.asarray(r["events_table"]["steps"])[tt <= tc]))
+
+
+def compare_records(a: dict[str, Any], b: dict[str, Any],
+                    every_yr: float = 10.0) -> list[dict[str, Any]]:  # fmt: skip
+    """Two ``--json`` records of the same charges and modes (e.g. two builds run side by
+    side): per run, wall time and resolved steps of A and B to every ``every_yr`` and to
+    the last time both reached, and A / B of each."""
+    out = []
+    runs_b = {(r["charge"], r["mode"]): r for r in b["runs"]}
+    for ra in a["runs"]:
+        rb = runs_b.get((ra["charge"], ra["mode"]))
+        if rb is None:
+            continue
+        t_c = min(ra["t_reached_yr"], rb["t_reached_yr"])
+        times = [float(t) for t in np.arange(every_yr, t_c, every_yr)] + [t_c]
+        for t in times:
+            wa, wb, sa, sb = wall_at(ra, t), wall_at(rb, t), steps_at(ra, t), steps_at(rb, t)
+            out.append({"charge": ra["charge"], "mode": ra["mode"], "t_yr": t,
+                        "wall_a_s": wa, "wall_b_s": wb, "wall_a_over_b": wa / wb,
+                        "steps_a": sa, "steps_b": sb,
+                        "steps_a_over_b": sa / sb if sb > 0 else None})  # fmt: skip
+    return out
+
+
 def mode_ratios(rows: list[dict[str, Any]], charges: list[float]) -> list[dict[str, Any]]:
     """paper / fast of the same charge, measured in this run."""
     out = []
@@ -460,12 +502,6 @@ def mode_ratios(rows: list[dict[str, Any]], charges: list[float]) -> list[dict[s
             continue
         p, f = by["paper"], by["fast"]
         t_c = min(p["t_reached_yr"], f["t_reached_yr"])
-
-        def wall_at(r: dict[str, Any], tc: float) -> float:
-            tt = np.asarray(r["events_table"]["time_yr"])
-            ww = r["setup_s"] + np.cumsum(r["events_table"]["wall_s"])
-            return float(np.interp(tc, np.concatenate([[0.0], tt]),
-                                   np.concatenate([[r["setup_s"]], ww])))  # fmt: skip
 
         def ratio(a: Any, b: Any) -> float | None:
             return a / b if a is not None and b is not None and b > 0 else None
@@ -710,7 +746,23 @@ def main(argv: list[str] | None = None) -> int:
                     help="a tiny size for the tests: 20 dimers, q = 1.1, 5 s per population")
     ap.add_argument("--json", help="write the full record here")
     ap.add_argument("--figure", help="Fig. 2 (PNG/PDF by suffix) here, one file per mode")
+    ap.add_argument("--compare", nargs=2, metavar=("A.json", "B.json"),
+                    help="run nothing: wall time and resolved steps of two records to the "
+                         "same simulated times, and A / B")  # fmt: skip
     args = ap.parse_args(argv)
+    if args.compare:
+        a, b = (json.loads(Path(f).read_text()) for f in args.compare)
+        rows_c = compare_records(a, b)
+        if not rows_c:
+            ap.error("the two records have no charge and mode in common")
+        print(f"A = {args.compare[0]}, B = {args.compare[1]}")
+        head = ["q", "mode", "t [yr]", "wall A [s]", "wall B [s]", "A / B", "steps A",
+                "steps B", "A / B"]
+        body = [[f"{r['charge']:g}", r["mode"], f"{r['t_yr']:.4g}", f"{r['wall_a_s']:.0f}",
+                 f"{r['wall_b_s']:.0f}", f"{r['wall_a_over_b']:.2f}", str(r["steps_a"]),
+                 str(r["steps_b"]), _f(r["steps_a_over_b"], ".2f")] for r in rows_c]
+        print("\n".join(_table(head, body)))
+        return 0
     if args.quick:
         args.dimers = args.dimers or 20
         args.charges = args.charges or [1.1]

@@ -112,6 +112,29 @@ def test_population_cost_quick(tmp_path: Path) -> None:
         assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_population_cost_compares_two_records(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--compare: wall and steps to the same simulated times, interpolated between events
+    (A's events cost twice B's, at the same times, and A has half B's steps)."""
+    def record(wall: float, steps: int, t_end: float) -> dict:
+        t = np.arange(1.0, t_end + 0.5, 1.0)
+        table = {"time_yr": t.tolist(), "wall_s": [wall] * len(t), "steps": [steps] * len(t)}
+        return {"runs": [{"charge": 1.1, "mode": "fast", "t_reached_yr": t_end, "setup_s": 0.0,
+                          "events_table": table}]}  # fmt: skip
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(record(2.0, 5, 25.0)))
+    b.write_text(json.dumps(record(1.0, 10, 30.0)))
+    mod = runpy.run_path(str(BENCH / "population_cost.py"), run_name="population_cost")
+    rows = mod["compare_records"](json.loads(a.read_text()), json.loads(b.read_text()))
+    assert [r["t_yr"] for r in rows] == [10.0, 20.0, 25.0]
+    assert [r["wall_a_s"] for r in rows] == [20.0, 40.0, 50.0]
+    assert all(r["wall_a_over_b"] == 2.0 and r["steps_a_over_b"] == 0.5 for r in rows)
+    assert mod["wall_at"](json.loads(b.read_text())["runs"][0], 2.5) == pytest.approx(2.5)
+    _run("population_cost.py", "--compare", str(a), str(b))
+    assert "| 1.1 | fast | 25 | 50 | 25 | 2.00 | 125 | 250 | 0.50 |" in capsys.readouterr().out
+
+
 def test_population_cost_records_the_same_collision() -> None:
     """The recording backend of population_cost.py traces the core but collides exactly as
     the KMC's DemBackend does (same random numbers, bitwise the same fragments)."""
