@@ -170,9 +170,11 @@ void hyb_fragments_temperatures(hyb_ws *w, double *tmax) {
 
 void hyb_fragments_relax(hyb_ws *w, double factor) {
     /* every particle's velocity and spin in its fragment's co-moving, co-rotating frame (the
-     * frame of the freezing temperature, section 6) times factor: v_k <- V + Omega x s_k + factor (v_k - V - Omega x s_k), w_k <- Omega +
-     * factor (w_k - Omega).  The internal motion carries no momentum (V is the mean) and no
-     * angular momentum (Omega = I^-1 L, spins included), so both are kept exactly. */
+     * frame of the freezing temperature, section 6) times factor:
+     *   v_k <- V + Omega x s_k + factor (v_k - V - Omega x s_k),
+     *   w_k <- Omega + factor (w_k - Omega).
+     * The internal motion carries no momentum (V is the mean) and no angular momentum
+     * (Omega = I^-1 L, spins included), so both are kept exactly. */
     const int n = w->n;
     double *u = w->u, *acc = w->fscratch;
     fragment_frames(w, acc);
