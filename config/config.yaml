@@ -2,11 +2,12 @@
 # paper, 14 populations of 50 dimers each, evolved to 50 yr with the fast collision mode
 # (its populations cannot be told from the paper's method's, README "Collision modes"; set
 # `collision_mode: paper` for the paper's method itself): 39 minutes on 2 cores of an AVX2
-# machine (38 min 48 s measured with today's defaults, see the README).  It shows the growth of the mean size and of the size
-# distribution, the collision statistics, the outcome maps, the structure of the grown
-# agglomerates and the whole analysis chain; it is too short and too small to reach the
-# stationary state (the paper's t* = 25-100 yr) or to resolve the exponential tail well, so
-# its Table 2 is not a reproduction.  The paper's scale is config/paper.yaml (a cluster).
+# machine (38 min 48 s measured with today's defaults, see the README).  It shows the growth
+# of the mean size and of the size distribution, the collision statistics, the outcome maps,
+# the structure of the grown agglomerates and the whole analysis chain; it is too short and
+# too small to reach the stationary state (the paper's t* = 25-100 yr) or to resolve the
+# exponential tail well, so its Table 2 is not a reproduction.  The paper's scale is
+# config/paper.yaml (a cluster).
 # Every key, with units and defaults: config/schema/config.schema.yaml.
 results: results
 kmc:
