@@ -73,8 +73,9 @@ static int verlet_rebuild(hyb_ws *w) {
 enum { CDX, CDY, CDZ, CVX, CVY, CVZ, CR, CV, CAND_N };
 enum { CAND_CHUNK = 64 };
 
-/* |r_ij| and |v_ij| of a chunk, vectorised: the same sqrt of the same sums as one pair at a
- * time, so the same bits. */
+/* |r_ij| and |v_ij| of a chunk for the candidate rule |r_ij| - d < |v_ij| dt_max (physics.md
+ * section 3, "Contact lifecycle"), vectorised: the same sqrt of the same sums as one pair at
+ * a time, so the same bits. */
 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void pair_distances(int m, double *restrict b, int stride) {
     const double *restrict dx = b + CDX * stride, *restrict dy = b + CDY * stride,

@@ -124,9 +124,10 @@ void hyb_verlet_step(hyb_ws *w, const hyb_params *p, double dt) {
  */
 enum { NEAR_CHUNK = 32 };
 
-/* hyb_coulomb_pair's arithmetic on a chunk of gathered pairs (d: r_ij, qq: q_i q_j), in
- * place: d becomes the force on i.  Separate and branch-free so that it vectorises; the
- * same operations in the same order as the scalar pair, so the same bits. */
+/* hyb_coulomb_pair's arithmetic (F_i = q_i q_j r_ij / |r_ij|^3, physics.md section 4) on a
+ * chunk of gathered pairs (d: r_ij, qq: q_i q_j), in place: d becomes the force on i.
+ * Separate and branch-free so that it vectorises; the same operations in the same order as
+ * the scalar pair, so the same bits. */
 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void near_kernel(int m, double *restrict dx, double *restrict dy, double *restrict dz,
                         const double *restrict qq) {
