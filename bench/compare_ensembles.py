@@ -19,7 +19,12 @@ ensembles observable by observable with the populations as the independent sampl
   maximum-likelihood fit (physics.md section 9, ``pyhybrid.analysis.asd``) over M >= 2 <M>
   (the default run's Table 2 starts at 3 <M>; in 32 populations of <M> = 4.4 the tail then
   holds about 130 agglomerates instead of 50), with the permutation p-value of
-  |M*_variant - M*_ref| from the same permutations.
+  |M*_variant - M*_ref| from the same permutations;
+- the structure of the agglomerates at the end (``pyhybrid.structure``, from the exact
+  final state), per population: the fractal dimension D_f of M = k_f r_g^D_f fitted over
+  its agglomerates of at least 4 particles, and the mean filling factor and mean
+  coordination number of its agglomerates of at least 10 particles (NaN where a population
+  has too few; such populations are left out of that test).
 
 For every scalar observable: Mann-Whitney and Kolmogorov-Smirnov two-sample p-values, the
 difference of the means with a 95 % bootstrap interval (populations resampled with
@@ -58,16 +63,17 @@ from scipy import stats
 
 import pyhybrid as ph
 from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
+from pyhybrid.structure import fractal_dimension, structure_table
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
 #: ``fast_relax`` is fast mode with its defaults (the KMC default: switch gap,
 #: normal-speed step rule, every step bound x fast_dt_factor 2, the sliders' included,
 #: Coulomb impulses every 4 steps, rigid fragments after t_r, separated fragments' internal
-#: motion damped at 1 / tau); ``fast_slider2`` the default before it (the contact laws
-#: alone); ``fast_split8`` that one with the impulses every 8 steps, ``fast_gap15`` with a
-#: switch gap of 1.5 d, and the other variants built on ``_SLIDER2`` (candidates tried
-#: against it); ``fast_rigid_tr`` the default
+#: motion damped at 1 / tau; ``fast_relax_pb`` with pass-bys damped too); ``fast_slider2``
+#: the default before it (the contact laws alone); ``fast_split8`` that one with the
+#: impulses every 8 steps, ``fast_gap15`` with a switch gap of 1.5 d, and the other variants
+#: built on ``_SLIDER2`` (candidates tried against it); ``fast_rigid_tr`` the default
 #: before it (the sliders' bound not scaled: largest step 1.67e-3 tau, as every older
 #: variant); ``fast_split4_nc25`` the one before that (resolved after t_r down to the
 #: refreeze gap, as every older variant); ``fast_split2`` the one
@@ -87,7 +93,7 @@ _NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.
 #: against it
 _SLIDER2 = {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}
 #: today's fast-mode default (fast_relax), the base of new candidate variants
-_DEFAULT = {**_SLIDER2, "fast_relax_rate": 1.0}
+_DEFAULT = {**_SLIDER2, "fast_relax_rate": 1.0, "fast_relax_passby": False}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -109,6 +115,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "fast_verlet3": ("fast", {**_SLIDER2, "fast_dt_factor": 3.0, "fast_verlet": True}),
     # the internal motion of separated fragments damped at 1 / tau: today's default
     "fast_relax": ("fast", _DEFAULT),
+    # and the bodies of pass-bys (heated by each other's tidal field) damped by the same rule
+    "fast_relax_pb": ("fast", {**_DEFAULT, "fast_relax_passby": True}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power
@@ -117,6 +125,9 @@ N_BOOT = 2000
 N_PERM = 2000
 #: Observables whose 95 % intervals give a variant's effect bound (the population sizes).
 BOUND_OBSERVABLES = ("mean_size@", "n_agglomerates@")
+#: Smallest agglomerates [particles] of the fractal fit and of the mean filling factor and
+#: coordination number (smaller ones are dimers and chains whose values are set by M alone).
+STRUCTURE_FIT_MIN, STRUCTURE_MEAN_MIN = 4, 10
 
 
 # --------------------------------------------------------------------------------------------
@@ -197,9 +208,28 @@ def population_observables(rec: ph.PopulationRecord, times: Sequence[float]) -> 
     tops = t_ev[ev["topped_up"].to_numpy() > 0]
     out["top_ups"] = float(ev["topped_up"].sum())
     out["first_top_up_yr"] = float(tops[0]) if tops.size else math.nan
+    out.update(final_structure(rec))
     out["final_sizes"] = rec.sizes_at(rec.end_time_yr)
     out["wall_time_s"] = float(rec.attrs.get("wall_time_s", math.nan))
     return out
+
+
+def final_structure(rec: ph.PopulationRecord) -> dict[str, float]:
+    """Structure of a population's final agglomerates (module docstring): ``final_d_f``
+    (dimensionless; NaN with fewer than three distinct r_g of at least STRUCTURE_FIT_MIN
+    particles), ``final_filling_factor`` and ``final_coordination`` (means over the
+    agglomerates of at least STRUCTURE_MEAN_MIN particles; NaN if there are none)."""
+    table = structure_table(rec.final_state())
+    m = table["size"].to_numpy()
+    big = table[m >= STRUCTURE_MEAN_MIN]
+    rg = table["gyration_radius"].to_numpy()
+    d_f = math.nan
+    if np.unique(rg[m >= STRUCTURE_FIT_MIN]).size >= 3:
+        d_f = fractal_dimension(m, rg, m_min=STRUCTURE_FIT_MIN).d_f
+    return {"final_d_f": float(d_f),
+            "final_filling_factor": float(big["filling_factor"].mean()) if len(big) else math.nan,
+            "final_coordination": float(big["coordination_number"].mean()) if len(big)
+            else math.nan}  # fmt: skip
 
 
 def ensemble(directory: Path, times: Sequence[float] | None = None,

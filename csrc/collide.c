@@ -243,7 +243,8 @@ static int may_freeze_quiet(hyb_ws *w, const hyb_params *p, int settled, double 
  * every pair recedes unbound (section 7); latched in *latched_nf until the count of
  * fragments changes.  Not a single fragment: a slow bounce of large agglomerates stays one
  * fragment for several tau, and damping it then turned bounces into mergers.  The caller
- * asks only after the first contact, so the tidal heating of a pass-by is not damped. */
+ * asks only after the first contact unless fast_relax_passby is set: then the tidal heating
+ * of a pass-by (bodies that never touched) is damped by the same rule. */
 static int outcome_decided(hyb_ws *w, const hyb_params *p, int *latched_nf) {
     const int nf = w->nfrag;
     if (nf != *latched_nf) *latched_nf = 0;
@@ -431,7 +432,7 @@ hyb_status hyb_collide(const hyb_params *p, const hyb_body *a, const hyb_body *b
             out->first_contact_time = t;
         /* fast_relax_rate: once the outcome is decided, the fragments' internal motion decays
          * at that rate, exactly over the time since the last synchronised state */
-        if (relax && !isnan(out->first_contact_time) &&
+        if (relax && (p->fast_relax_passby || !isnan(out->first_contact_time)) &&
             outcome_decided(&w, p, &relax_nf)) {
             hyb_fragments_relax(&w, exp(-p->fast_relax_rate * (t - t_synced)));
             out->relax_time += t - t_synced;

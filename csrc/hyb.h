@@ -77,6 +77,9 @@ typedef struct {
                                         beyond the switch gap (collide.c), their internal
                                         motion decays at this rate [1/tau] on top of the
                                         contact laws; 0 (default): the contact laws alone */
+    int fast_relax_passby;           /* fast mode, with fast_relax_rate > 0: 1: also the
+                                        bodies of a pass-by once they recede unbound beyond
+                                        the switch gap; 0 (default): only after a contact */
     int fast_paper_thaw;             /* 1 (default): fast mode also thaws within
                                         freeze_distance_factor x rho_max and refreezes only
                                         beyond it (the paper's window); 0: switch gap only */

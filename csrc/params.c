@@ -46,6 +46,7 @@ void hyb_params_default(hyb_params *p) {
     p->fast_rigid_after_recede = 0;
     p->fast_verlet = 0;            /* fast mode: the midpoint step, as paper mode */
     p->fast_relax_rate = 0.0;      /* fast mode: relaxation by the contact laws alone */
+    p->fast_relax_passby = 0;      /* fast mode: ... and pass-bys by them in any case */
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;
@@ -119,6 +120,8 @@ hyb_status hyb_params_check(const hyb_params *p, char *msg) {
     CHECK(!p->fast_verlet || !p->classic_sds, "fast_verlet", p->fast_verlet);
     CHECK(isfinite(p->fast_relax_rate) && p->fast_relax_rate >= 0, "fast_relax_rate",
           p->fast_relax_rate);
+    CHECK(p->fast_relax_passby == 0 || p->fast_relax_passby == 1, "fast_relax_passby",
+          p->fast_relax_passby);
     CHECK(p->dt_normal_speed == 0 || p->dt_normal_speed == 1, "dt_normal_speed",
           p->dt_normal_speed);
     CHECK(isfinite(p->freeze_distance_factor) && p->freeze_distance_factor >= 1,

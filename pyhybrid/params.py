@@ -134,8 +134,12 @@ class ContactParams:
         momentum exactly, until the count of fragments changes.  An acceleration beyond the
         paper for the slow relaxation of hot fragments that the end rule waits for (README
         "Collision modes"); never for a single fragment, whose slow bounces it would turn
-        into mergers, nor for a pass-by.  0: the contact laws alone (the default before
-        it).  Paper mode always uses 0.
+        into mergers, nor (unless fast_relax_passby) for a pass-by.  0: the contact laws
+        alone (the default before it).  Paper mode always uses 0.
+    fast_relax_passby : fast mode, with fast_relax_rate > 0: True: the bodies of a pass-by
+        (they never touched), heated by each other's tidal field, are damped by the same
+        rule once they recede unbound beyond the switch gap.  False (default): a pass-by
+        relaxes by the contact laws alone (README "Collision modes").
     fast_rigid_after_recede : fast mode: True (default): once t_r is found (physics.md
         section 7: every fragment quiescent, receding and unbound, so the outcome is
         settled), the fragments move as rigid bodies to end_factor x t_r as soon as every
@@ -189,6 +193,7 @@ class ContactParams:
     fast_rigid_after_recede: bool = True
     fast_verlet: bool = False
     fast_relax_rate: float = 1.0
+    fast_relax_passby: bool = False
     freezing: bool = True
     freeze_distance_factor: float = 3.0
     min_freeze_size: int = 3

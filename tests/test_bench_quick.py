@@ -56,7 +56,11 @@ def test_compare_ensembles_quick(tmp_path: Path) -> None:
     assert set(rec["charges"]) == {"q~1.0"} and rec["charges"]["q~1.0"]["populations"] == 4
     obs = rec["charges"]["q~1.0"]["observables"]
     assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
-            "first_top_up_yr", "final_size_distribution"} <= set(obs)  # fmt: skip
+            "first_top_up_yr", "final_size_distribution", "final_d_f", "final_filling_factor",
+            "final_coordination"} <= set(obs)  # fmt: skip
+    # 12 dimers after 1 yr: agglomerates of a few particles, each with 2 K / M >= 2 (M - 1) / M
+    if "mean_ref" in obs["final_coordination"]:
+        assert 1.0 <= obs["final_coordination"]["mean_ref"] < 12.0
     assert 0 < obs["final_size_distribution"]["perm_p"] <= 1
     tail = obs["final_tail_m_star"]  # NaN when the tiny run has < 10 tail agglomerates
     assert set(tail) == {"m_star_ref", "m_star_var", "rel_m_star", "perm_p"}

@@ -108,3 +108,55 @@ def test_core_rejects_a_bad_rate() -> None:
         p.fast_relax_rate = bad
         assert lib.hyb_params_check(p, msg) == lib.HYB_ERR_INPUT
         assert "fast_relax_rate" in ffi.string(msg).decode()
+
+
+def pass_by(passby: bool, **params: float | bool) -> ph.CollisionResult:
+    """Seed 5's pair at v = 1 d/tau with impact parameter 6 d: a pass-by (the bodies never
+    touch) whose tidal field heats both agglomerates far above the freezing temperature
+    (T_max ~ 0.1 near the closest approach); 9232 resolved steps with the contact laws
+    alone, 4076 with the damping."""
+    a, b = pair(5)
+    return ph.collide(a, b, 1.0, rng=np.random.default_rng(5), impact_parameter=6.0,
+                      mode="fast", params=ph.ContactParams(fast_relax_passby=passby, **params),
+                      trace_every=50)  # type: ignore[arg-type]
+
+
+def test_a_pass_by_is_damped_only_with_fast_relax_passby() -> None:
+    """Without the flag (the default) a pass-by relaxes by the contact laws alone; with it
+    the same rule as after a contact damps the heated bodies once they recede unbound beyond
+    the switch gap: the same two agglomerates come out, in fewer resolved steps."""
+    base, res = pass_by(False), pass_by(True)
+    for r in (base, res):
+        assert np.isnan(r.stats["first_contact_time"])  # never touched
+        assert sorted(f.size for f in r.fragments) == [12, 12]
+        assert r.trace.T_max.max() > 10 * ph.ContactParams().temperature  # tidally heated
+    assert base.stats["relax_time"] == 0.0 < res.stats["relax_time"]
+    assert res.stats["resolved_steps"] < 0.6 * base.stats["resolved_steps"]
+    assert res.stats["recede_time"] < base.stats["recede_time"]  # quiescent sooner
+
+
+def test_pass_by_damping_keeps_momentum_and_angular_momentum_exactly() -> None:
+    res = pass_by(True, fast_verlet=True)
+    assert res.stats["relax_time"] > 0.0
+    s = res.stats
+    assert np.abs(s["momentum_final"] - s["momentum_initial"]).max() < 1e-12
+    L0, L1 = s["angular_momentum_initial"], s["angular_momentum_final"]
+    assert np.linalg.norm(L1 - L0) <= 1e-12 * np.linalg.norm(L0)
+
+
+def test_fast_relax_passby_leaves_collisions_that_touch_alone() -> None:
+    """After a contact the damping acts with or without the flag: bitwise the same."""
+    base, res = run(2, fast_relax_passby=False), run(2, fast_relax_passby=True)
+    assert res.stats["resolved_steps"] == base.stats["resolved_steps"]
+    for f, g in zip(base.fragments, res.fragments, strict=True):
+        np.testing.assert_array_equal(f.velocities, g.velocities)
+
+
+def test_bad_passby_flag_is_rejected() -> None:
+    with pytest.raises(ValueError, match="fast_relax_passby"):
+        ph.ContactParams(fast_relax_passby=1)  # type: ignore[arg-type]
+    msg = ffi.new("char[]", 256)
+    p = params_struct(ph.ContactParams(), "fast")
+    p.fast_relax_passby = 2
+    assert lib.hyb_params_check(p, msg) == lib.HYB_ERR_INPUT
+    assert "fast_relax_passby" in ffi.string(msg).decode()

@@ -222,6 +222,8 @@ properties:
                         description: "Fast mode - the resolved phase by velocity Verlet, one force evaluation per step (angular momentum to round-off); false - the explicit midpoint method."}
           fast_relax_rate: {type: number, minimum: 0, default: 1.0,
                             description: "Fast mode - once the fragments recede unbound beyond the switch gap, their internal motion decays at this rate on top of the contact laws [1/tau]; 0 - the contact laws alone (the default before)."}
+          fast_relax_passby: {type: boolean, default: false,
+                              description: "Fast mode, with fast_relax_rate > 0 - also damp the bodies of a pass-by (they never touched) by the same rule; false - only after a contact."}
           freezing: {type: boolean, default: true,
                      description: "Paper mode - freeze quiescent distant agglomerates."}
           freeze_distance_factor: {type: number, minimum: 1, default: 3.0,
