@@ -46,7 +46,7 @@ void hyb_params_default(hyb_params *p) {
     p->fast_rigid_after_recede = 0;
     p->fast_verlet = 0;            /* fast mode: the midpoint step, as paper mode */
     p->fast_relax_rate = 0.0;      /* fast mode: relaxation by the contact laws alone */
-    p->fast_relax_passby = 0;      /* fast mode: ... and pass-bys by them in any case */
+    p->fast_relax_passby = 0;      /* fast mode: pass-bys relax by the contact laws alone */
     p->dt_normal_speed = 0;
     p->freezing = 1;
     p->freeze_distance_factor = 3.0;
