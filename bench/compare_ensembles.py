@@ -59,11 +59,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 import pyhybrid as ph
 from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
-from pyhybrid.structure import fractal_dimension, structure_table
+from pyhybrid.analysis.structure import fractal_fits
+from pyhybrid.structure import structure_table
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
@@ -215,21 +217,23 @@ def population_observables(rec: ph.PopulationRecord, times: Sequence[float]) -> 
 
 
 def final_structure(rec: ph.PopulationRecord) -> dict[str, float]:
-    """Structure of a population's final agglomerates (module docstring): ``final_d_f``
-    (dimensionless; NaN with fewer than three distinct r_g of at least STRUCTURE_FIT_MIN
-    particles), ``final_filling_factor`` and ``final_coordination`` (means over the
-    agglomerates of at least STRUCTURE_MEAN_MIN particles; NaN if there are none)."""
-    table = structure_table(rec.final_state())
-    m = table["size"].to_numpy()
-    big = table[m >= STRUCTURE_MEAN_MIN]
-    rg = table["gyration_radius"].to_numpy()
-    d_f = math.nan
-    if np.unique(rg[m >= STRUCTURE_FIT_MIN]).size >= 3:
-        d_f = fractal_dimension(m, rg, m_min=STRUCTURE_FIT_MIN).d_f
-    return {"final_d_f": float(d_f),
-            "final_filling_factor": float(big["filling_factor"].mean()) if len(big) else math.nan,
-            "final_coordination": float(big["coordination_number"].mean()) if len(big)
-            else math.nan}  # fmt: skip
+    """:func:`structure_summary` of a population's final agglomerates."""
+    return structure_summary(structure_table(rec.final_state()))
+
+
+def structure_summary(table: pd.DataFrame) -> dict[str, float]:
+    """Structure observables of one population (module docstring) from its
+    :func:`pyhybrid.structure.structure_table`, by :func:`pyhybrid.analysis.structure.
+    fractal_fits`: ``final_d_f`` over the agglomerates of at least STRUCTURE_FIT_MIN
+    particles (NaN unless the fit has a standard error: three or more of them),
+    ``final_filling_factor`` and ``final_coordination`` the means over those of at least
+    STRUCTURE_MEAN_MIN (NaN if there are none)."""
+    one_time = table.assign(time_yr=0.0)
+    fit = fractal_fits(one_time, STRUCTURE_FIT_MIN).iloc[0]
+    big = fractal_fits(one_time, STRUCTURE_MEAN_MIN).iloc[0]
+    return {"final_d_f": float(fit["d_f"]) if math.isfinite(fit["d_f_err"]) else math.nan,
+            "final_filling_factor": float(big["filling_factor_mean"]),
+            "final_coordination": float(big["coordination_number_mean"])}  # fmt: skip
 
 
 def ensemble(directory: Path, times: Sequence[float] | None = None,

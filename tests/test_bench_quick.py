@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import pyhybrid as ph
@@ -58,9 +59,6 @@ def test_compare_ensembles_quick(tmp_path: Path) -> None:
     assert {"mean_size@1", "n_agglomerates@1", "events@1", "contact_collisions@1", "top_ups",
             "first_top_up_yr", "final_size_distribution", "final_d_f", "final_filling_factor",
             "final_coordination"} <= set(obs)  # fmt: skip
-    # 12 dimers after 1 yr: agglomerates of a few particles, each with 2 K / M >= 2 (M - 1) / M
-    if "mean_ref" in obs["final_coordination"]:
-        assert 1.0 <= obs["final_coordination"]["mean_ref"] < 12.0
     assert 0 < obs["final_size_distribution"]["perm_p"] <= 1
     tail = obs["final_tail_m_star"]  # NaN when the tiny run has < 10 tail agglomerates
     assert set(tail) == {"m_star_ref", "m_star_var", "rel_m_star", "perm_p"}
@@ -292,6 +290,28 @@ def test_compare_lammps_splitting_inputs_without_lammps(monkeypatch: pytest.Monk
     )
     with pytest.raises(ValueError, match="multiple"):
         cl["lammps_input"]("full_respa", {**sysd, "steps": 901}, cfg, "system.data", 100.0)
+
+
+def test_compare_ensembles_structure_summary() -> None:
+    """The population's structure observables against a hand-built table: D_f is the exact
+    power law M = 3 r_g^2.3 of the agglomerates of at least 4 particles (the trimer and
+    the dimers off the law are left out), the means run over those of at least 10."""
+    mod = runpy.run_path(str(BENCH / "compare_ensembles.py"), run_name="compare_ensembles")
+    sizes = np.array([2, 2, 3, 4, 6, 9, 10, 20, 40])
+    rg = (sizes / 3.0) ** (1 / 2.3)
+    rg[:3] = [0.9, 0.9, 5.0]
+    big = sizes >= 10
+    table = pd.DataFrame({"size": sizes, "gyration_radius": rg,
+                          "filling_factor": np.where(big, [0.1, 0.1, 0.1, 0.1, 0.1, 0.1,
+                                                           0.2, 0.3, 0.4], 0.9),
+                          "coordination_number": np.where(big, 2.0 + sizes / 20.0, 1.0),
+                          "binding_energy": np.zeros(sizes.size)})  # fmt: skip
+    out = mod["structure_summary"](table)
+    assert out["final_d_f"] == pytest.approx(2.3, rel=1e-12)
+    assert out["final_filling_factor"] == pytest.approx(0.3, rel=1e-12)
+    assert out["final_coordination"] == pytest.approx(2.0 + 70.0 / 60.0, rel=1e-12)
+    few = mod["structure_summary"](table[sizes < 10].iloc[:5])  # two agglomerates >= 4
+    assert np.isnan(few["final_d_f"]) and np.isnan(few["final_coordination"])
 
 
 def test_compare_ensembles_tail_m_star() -> None:
