@@ -6,7 +6,10 @@ its event table (physics.md section 8; every event's ``wall_time`` is the wall-c
 its collision: the core and its Python wrapper) and its snapshots:
 
 * the wall time up to each of ``--times`` [yr] (the sum of the events' wall times up to
-  then; the run's total also holds the KMC bookkeeping and the checkpoints);
+  then; the run's total also holds the KMC bookkeeping and the checkpoints), and <M> =
+  N / N_A [particles] and N_A then (after the last event up to that time; physics.md
+  section 9);
+* the times of the top-ups [yr] and the number of collisions ended by a cap;
 * per bin of simulated time (``--bins`` equal bins): events, wall time [s], cost per
   simulated year [s/yr], and <M> and the largest agglomerate [particles] at the last
   snapshot in the bin;
@@ -31,6 +34,7 @@ from typing import Any
 import numpy as np
 
 import pyhybrid as ph
+from pyhybrid.analysis.paper_comparison import top_up_times_yr
 
 SIZE_EDGES = (0, 50, 100, 200, 300, 400, 500, 10**9)  # N_DEM bins [particles]
 
@@ -47,6 +51,11 @@ def profile(path: str | Path, times: list[float], bins: int, after_yr: float) ->
     out: dict[str, Any] = {"file": Path(path).name, "t_end_yr": t_end, "events": len(ev),
                            "wall_s": float(wall.sum())}  # fmt: skip
     out["wall_to"] = [{"t_yr": x, "wall_s": float(wall[t <= x].sum())} for x in times]
+    for row in out["wall_to"]:  # a time past the end of the run gives its end state
+        sizes = rec.sizes_at(min(max(row["t_yr"], 0.0), rec.end_time_yr))
+        row.update(mean_size=float(np.mean(sizes)), n_agglomerates=len(sizes))
+    out["top_ups_yr"] = [float(x) for x in top_up_times_yr(rec)]
+    out["capped"] = int((ev["capped"].to_numpy() > 0).sum())
     out["bins"] = []
     edges = np.linspace(0.0, t_end, bins + 1)
     for a, b in pairwise(edges):
@@ -86,8 +95,12 @@ def profile(path: str | Path, times: list[float], bins: int, after_yr: float) ->
 def report(p: dict[str, Any]) -> str:
     lines = [f"{p['file']}: {p['events']} events to {p['t_end_yr']:g} yr, "
              f"{p['wall_s']:.0f} s of collisions"]  # fmt: skip
-    lines += ["", "t [yr] | wall to t [s]", "---|---"]
-    lines += [f"{r['t_yr']:g} | {r['wall_s']:.0f}" for r in p["wall_to"]]
+    lines += ["", "t [yr] | wall to t [s] | <M> | N_A", "---|---|---|---"]
+    lines += [f"{r['t_yr']:g} | {r['wall_s']:.0f} | {r['mean_size']:.1f} | "
+              f"{r['n_agglomerates']}" for r in p["wall_to"]]  # fmt: skip
+    lines += ["", "top-ups at [yr]: " + (", ".join(f"{x:.1f}" for x in p["top_ups_yr"])
+                                        or "none"),
+              f"collisions ended by a cap: {p['capped']}"]  # fmt: skip
     lines += ["", "years | events | wall [s] | cost [s/yr] | <M> at the end | largest",
               "---|---|---|---|---|---"]  # fmt: skip
     lines += [f"{r['from_yr']:.0f}-{r['to_yr']:.0f} | {r['events']} | {r['wall_s']:.0f} | "
@@ -114,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     ap.add_argument("population", help="population file")
     ap.add_argument("--times", type=float, nargs="+", default=[20, 40, 60, 80, 98],
-                    help="wall time up to these simulated times [yr]")  # fmt: skip
+                    help="wall time, <M> and N_A up to these simulated times [yr]")  # fmt: skip
     ap.add_argument("--bins", type=int, default=7, help="equal bins of simulated time")
     ap.add_argument("--after-yr", type=float, default=60.0,
                     help="outcome and size shares of the events after this time [yr]")

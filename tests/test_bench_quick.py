@@ -360,12 +360,14 @@ def test_compare_builds_quick(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_population_profile_adds_up(tmp_path: Path) -> None:
-    """The tables of a small population's profile partition its events' wall time."""
+    """The tables of a small population's profile partition its events' wall time; its
+    growth and top-ups agree with the final snapshot and with N doubling at each top-up."""
     replay = runpy.run_path(str(BENCH / "replay_collisions.py"), run_name="replay_collisions")
-    pop = replay["generate"](12, 2.0, 1.1, 3, tmp_path / "pop.h5")
+    pop = replay["generate"](12, 6.0, 1.1, 3, tmp_path / "pop.h5")  # 2 top-ups by 6 yr
     mod = runpy.run_path(str(BENCH / "population_profile.py"), run_name="population_profile")
-    p = mod["profile"](pop, [1.0, 2.0], 4, 0.5)
-    events = ph.read_population(pop).events
+    p = mod["profile"](pop, [1.0, 6.0], 4, 0.5)
+    rec = ph.read_population(pop)
+    events = rec.events
     total = events["wall_time"].sum()
     assert p["wall_s"] == pytest.approx(total)
     assert p["wall_to"][-1]["wall_s"] == pytest.approx(total)
@@ -376,6 +378,16 @@ def test_population_profile_adds_up(tmp_path: Path) -> None:
         assert sum(r["wall_s"] for r in p[table]) == pytest.approx(p["late_wall_s"])
         assert sum(r["events"] for r in p[table]) == len(late)
     assert sum(r["steps"] for r in p["by_size"]) == late["steps"].sum()
+    # growth at the end from the event table = the final snapshot's sizes; top-ups = the run's
+    assert rec.snapshot_times_yr[-1] == pytest.approx(6.0)
+    assert p["wall_to"][-1]["n_agglomerates"] == len(rec.snapshots[-1])
+    assert p["wall_to"][-1]["mean_size"] == pytest.approx(np.mean(rec.snapshots[-1]))
+    assert rec.attrs["n_top_ups"] >= 1 and len(p["top_ups_yr"]) == rec.attrs["n_top_ups"]
+    assert p["top_ups_yr"] == sorted(p["top_ups_yr"])
+    n_part = events["n_particles"].to_numpy()  # N doubles exactly at the top-ups' events
+    doubled = events["time_yr"].to_numpy()[1:][n_part[1:] == 2 * n_part[:-1]]
+    assert p["top_ups_yr"] == pytest.approx(doubled.tolist())
+    assert p["capped"] == int((events["capped"] > 0).sum())
     _run("population_profile.py", str(pop), "--times", "1", "--json", str(tmp_path / "p.json"))
     assert json.loads((tmp_path / "p.json").read_text())["events"] == len(events)
 
