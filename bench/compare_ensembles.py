@@ -69,11 +69,12 @@ from pyhybrid.structure import structure_table
 from pyhybrid.workflow import charge_labels
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
-#: ``fast_relax`` is fast mode with its defaults (the KMC default: switch gap,
+#: ``fast_slider2`` is fast mode with its defaults (the KMC default: switch gap,
 #: normal-speed step rule, every step bound x fast_dt_factor 2, the sliders' included,
-#: Coulomb impulses every 4 steps, rigid fragments after t_r, separated fragments' internal
-#: motion damped at 1 / tau; ``fast_relax_pb`` with pass-bys damped too); ``fast_slider2``
-#: the default before it (the contact laws alone); ``fast_split8`` that one with the
+#: Coulomb impulses every 4 steps, rigid fragments after t_r, relaxation by the contact laws
+#: alone); ``fast_relax`` that one with separated fragments' internal motion damped at
+#: 1 / tau (the default for a while, an option now: late agglomerates grew larger with it;
+#: ``fast_relax_pb`` with pass-bys damped too); ``fast_split8`` that one with the
 #: impulses every 8 steps, ``fast_gap15`` with a switch gap of 1.5 d, and the other variants
 #: built on ``_SLIDER2`` (candidates tried against it); ``fast_rigid_tr`` the default
 #: before it (the sliders' bound not scaled: largest step 1.67e-3 tau, as every older
@@ -91,11 +92,10 @@ _NC50 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.
          "slider_dt_fraction": 0.25, "fast_relax_rate": 0.0}  # fmt: skip
 _NC25 = {"fast_paper_thaw": False, "dt_normal_speed": True, "fast_dt_factor": 2.0,
          "fast_coulomb_every": 4, "slider_dt_fraction": 0.25, "fast_relax_rate": 0.0}  # fmt: skip
-#: the fast-mode default before the damping (fast_slider2), the base of the variants tried
-#: against it
+#: today's fast-mode default (fast_slider2), the base of the variants tried against it
 _SLIDER2 = {**_NC25, "fast_rigid_after_recede": True, "slider_dt_fraction": 0.5}
-#: today's fast-mode default (fast_relax), the base of new candidate variants
-_DEFAULT = {**_SLIDER2, "fast_relax_rate": 1.0, "fast_relax_passby": False}
+#: it with separated fragments damped (fast_relax, not adopted)
+_RELAX = {**_SLIDER2, "fast_relax_rate": 1.0, "fast_relax_passby": False}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {"fast_paper_thaw": True, "dt_normal_speed": False, **_DT1}),
@@ -115,10 +115,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # velocity Verlet (one force evaluation per step) at the default step rule and x 3
     "fast_verlet": ("fast", {**_SLIDER2, "fast_verlet": True}),
     "fast_verlet3": ("fast", {**_SLIDER2, "fast_dt_factor": 3.0, "fast_verlet": True}),
-    # the internal motion of separated fragments damped at 1 / tau: today's default
-    "fast_relax": ("fast", _DEFAULT),
+    # the internal motion of separated fragments damped at 1 / tau (not adopted)
+    "fast_relax": ("fast", _RELAX),
     # and the bodies of pass-bys (heated by each other's tidal field) damped by the same rule
-    "fast_relax_pb": ("fast", {**_DEFAULT, "fast_relax_passby": True}),
+    "fast_relax_pb": ("fast", {**_RELAX, "fast_relax_passby": True}),
 }
 REFERENCE = "paper"
 Z_DETECT = stats.norm.ppf(0.975) + stats.norm.ppf(0.80)  # 2.80: 5 % two-sided, 80 % power

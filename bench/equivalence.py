@@ -45,7 +45,6 @@ from replay_collisions import draw_pairs  # noqa: E402
 def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
     """Every collision mode this study can compare: name -> (collide mode, parameters)."""
     p = ph.ContactParams()
-    no_relax = ph.ContactParams(fast_relax_rate=0.0)
     # the paper's midpoint step, the resolved departure after t_r down to the refreeze gap,
     # and the relaxation by the contact laws alone
     paper_step = {"fast_dt_factor": 1.0, "fast_coulomb_every": 0, "fast_rigid_after_recede": False,
@@ -63,22 +62,21 @@ def all_modes() -> dict[str, tuple[str, ph.ContactParams]]:
                                               **paper_step)),  # fmt: skip
         "fast_gap_normal_dt": ("fast", ph.ContactParams(**paper_step)),
         # the KMC default (ContactParams() in fast mode: step bounds x 2, Coulomb splitting,
-        # rigid after t_r beyond the switch gap, separated fragments damped at 1 / tau)
+        # rigid after t_r beyond the switch gap, relaxation by the contact laws alone)
         "fast_default": ("fast", p),
-        # the default before the damping: the contact laws alone (README "Collision modes")
-        "fast_no_relax": ("fast", no_relax),
-        # on that one: the step rule x 3, not adopted
-        "fast_dt3": ("fast", replace(no_relax, fast_dt_factor=3.0)),
-        # velocity Verlet instead of the midpoint method, at the step rule x 2 and x 3
-        "fast_verlet": ("fast", replace(no_relax, fast_verlet=True)),
-        "fast_verlet3": ("fast", replace(no_relax, fast_verlet=True, fast_dt_factor=3.0)),
+        # on it, options not adopted: separated fragments damped at 1 / tau (README
+        # "Collision modes"), the step rule x 3, velocity Verlet at the step rule x 2 and x 3
+        "fast_relax": ("fast", replace(p, fast_relax_rate=1.0)),
+        "fast_dt3": ("fast", replace(p, fast_dt_factor=3.0)),
+        "fast_verlet": ("fast", replace(p, fast_verlet=True)),
+        "fast_verlet3": ("fast", replace(p, fast_verlet=True, fast_dt_factor=3.0)),
     }
     return modes
 
 
 MODE_NAMES = tuple(all_modes())
 #: variants run only when asked for (--modes)
-OPTIONS_NOT_ADOPTED = ("fast_dt3", "fast_verlet", "fast_no_relax")
+OPTIONS_NOT_ADOPTED = ("fast_dt3", "fast_verlet", "fast_relax")
 
 
 def chosen_modes(names: list[str]) -> dict[str, tuple[str, ph.ContactParams]]:

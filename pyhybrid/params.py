@@ -126,16 +126,18 @@ class ContactParams:
         angular momentum conserved to round-off (README "Collision modes").  False
         (default): the explicit midpoint method of physics.md section 5, two evaluations per
         step.  Not with classic_sds; paper mode always uses the midpoint method.
-    fast_relax_rate : fast mode: > 0 (default 1): once the outcome of a collision is
-        decided (after the first contact, several fragments, every gap beyond the switch
-        gap, every pair receding and unbound, section 7), the internal motion of every fragment
+    fast_relax_rate : fast mode: 0 (default): the contact laws alone.  > 0: once the
+        outcome of a collision is decided (after the first contact, several fragments,
+        every gap beyond the switch gap, every pair receding and unbound, section 7), the
+        internal motion of every fragment
         (velocities and spins in its co-moving, co-rotating frame, section 6) decays at this
         rate [1/tau] on top of the contact laws, which keeps its momentum and angular
         momentum exactly, until the count of fragments changes.  An acceleration beyond the
         paper for the slow relaxation of hot fragments that the end rule waits for (README
         "Collision modes"); never for a single fragment, whose slow bounces it would turn
-        into mergers, nor (unless fast_relax_passby) for a pass-by.  0: the contact laws
-        alone (the default before it).  Paper mode always uses 0.
+        into mergers, nor (unless fast_relax_passby) for a pass-by.  Not the default: whole
+        98-yr populations grew larger late agglomerates with it (README "Collision
+        modes").  Paper mode always uses 0.
     fast_relax_passby : fast mode, with fast_relax_rate > 0: True: the bodies of a pass-by
         (they never touched), heated by each other's tidal field, are damped by the same
         rule once they recede unbound beyond the switch gap.  False (default): a pass-by
@@ -192,7 +194,7 @@ class ContactParams:
     fast_paper_thaw: bool = False
     fast_rigid_after_recede: bool = True
     fast_verlet: bool = False
-    fast_relax_rate: float = 1.0
+    fast_relax_rate: float = 0.0
     fast_relax_passby: bool = False
     freezing: bool = True
     freeze_distance_factor: float = 3.0

@@ -253,6 +253,24 @@ def test_replay_draws_only_large_pairs_with_min_particles() -> None:
         mod["draw_pairs"](aggs, config, 5, np.random.default_rng(1), 15)
 
 
+def test_the_default_variants_are_the_kmc_defaults() -> None:
+    """The variants the studies name as today's default are ContactParams() exactly: the
+    population studies' ``fast_slider2`` and the collision studies' ``fast_default``; the
+    damping of separated fragments (``fast_relax``) is an option on top of them."""
+    import dataclasses
+
+    def fast(overrides: dict) -> ph.ContactParams:  # as the core gets them in fast mode
+        return dataclasses.replace(ph.ContactParams(), **overrides).resolved("fast")
+
+    ens = runpy.run_path(str(BENCH / "compare_ensembles.py"), run_name="compare_ensembles")
+    mode, overrides = ens["VARIANTS"]["fast_slider2"]
+    assert mode == "fast" and fast(overrides) == ph.ContactParams().resolved("fast")
+    assert fast(ens["VARIANTS"]["fast_relax"][1]) == fast({"fast_relax_rate": 1.0})
+    eq = runpy.run_path(str(BENCH / "equivalence.py"), run_name="equivalence")
+    assert eq["all_modes"]()["fast_default"] == ("fast", ph.ContactParams())
+    assert eq["all_modes"]()["fast_relax"][1] == ph.ContactParams(fast_relax_rate=1.0)
+
+
 def test_compare_ensembles_reference_must_differ_from_the_variants(tmp_path: Path) -> None:
     argv = sys.argv
     sys.argv = ["compare_ensembles.py", "study", str(tmp_path), "--quick", "--reference",

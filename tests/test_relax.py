@@ -20,7 +20,7 @@ def pair(seed: int) -> tuple[ph.Agglomerate, ph.Agglomerate]:
 def run(seed: int, mode: str = "fast", **params: float | bool) -> ph.CollisionResult:
     """Two 12-particle ballistic agglomerates at v = 2 d/tau, traced every step.  Seed 2
     bounces into 11 + 13 particles (9856 resolved steps with the contact laws alone,
-    fast_relax_rate 0; 5648 with the default 1); seed 3 merges."""
+    fast_relax_rate 0, the default; 5648 with rate 1); seed 3 merges."""
     a, b = pair(seed)
     return ph.collide(a, b, 2.0, rng=np.random.default_rng(seed), mode=mode,
                       params=ph.ContactParams(**params), trace_every=1)  # type: ignore[arg-type]
@@ -114,7 +114,8 @@ def pass_by(passby: bool, **params: float | bool) -> ph.CollisionResult:
     """Seed 5's pair at v = 1 d/tau with impact parameter 6 d: a pass-by (the bodies never
     touch) whose tidal field heats both agglomerates far above the freezing temperature
     (T_max ~ 0.1 near the closest approach); 9232 resolved steps with the contact laws
-    alone, 4076 with the damping."""
+    alone, 4076 with the damping (fast_relax_rate 1 unless given)."""
+    params = {"fast_relax_rate": 1.0, **params}
     a, b = pair(5)
     return ph.collide(a, b, 1.0, rng=np.random.default_rng(5), impact_parameter=6.0,
                       mode="fast", params=ph.ContactParams(fast_relax_passby=passby, **params),
@@ -146,7 +147,9 @@ def test_pass_by_damping_keeps_momentum_and_angular_momentum_exactly() -> None:
 
 def test_fast_relax_passby_leaves_collisions_that_touch_alone() -> None:
     """After a contact the damping acts with or without the flag: bitwise the same."""
-    base, res = run(2, fast_relax_passby=False), run(2, fast_relax_passby=True)
+    base = run(2, fast_relax_rate=1.0, fast_relax_passby=False)
+    res = run(2, fast_relax_rate=1.0, fast_relax_passby=True)
+    assert base.stats["relax_time"] > 0.0  # the damping acted
     assert res.stats["resolved_steps"] == base.stats["resolved_steps"]
     for f, g in zip(base.fragments, res.fragments, strict=True):
         np.testing.assert_array_equal(f.velocities, g.velocities)

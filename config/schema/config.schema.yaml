@@ -220,8 +220,8 @@ properties:
                                     description: "Fast mode - after t_r (fragments quiescent, receding, unbound) rigid bodies beyond the switch gap, soft again below switch_gap / freeze_gap_factor; false - rigid again only beyond freeze_gap_factor x switch_gap. No effect with fast_paper_thaw or end_rule receding."}
           fast_verlet: {type: boolean, default: false,
                         description: "Fast mode - the resolved phase by velocity Verlet, one force evaluation per step (angular momentum to round-off); false - the explicit midpoint method."}
-          fast_relax_rate: {type: number, minimum: 0, default: 1.0,
-                            description: "Fast mode - once the fragments recede unbound beyond the switch gap, their internal motion decays at this rate on top of the contact laws [1/tau]; 0 - the contact laws alone (the default before)."}
+          fast_relax_rate: {type: number, minimum: 0, default: 0.0,
+                            description: "Fast mode - 0 - the contact laws alone; > 0 - once the fragments recede unbound beyond the switch gap, their internal motion decays at this rate on top of the contact laws [1/tau] (not the default - late agglomerates grew larger with it, README Collision modes)."}
           fast_relax_passby: {type: boolean, default: false,
                               description: "Fast mode, with fast_relax_rate > 0 - also damp the bodies of a pass-by (they never touched) by the same rule; false - only after a contact."}
           freezing: {type: boolean, default: true,
