@@ -1,7 +1,9 @@
 """Where the wall time of a finished population went (an analysis of a benchmark run, not a
 test; README "Cost of a whole population").
 
-Reads a population file of ``python -m pyhybrid evolve`` or of the workflow and prints, from
+Reads a population file of ``python -m pyhybrid evolve`` or of the workflow (or the
+checkpoint ``<out>.ckpt`` of a run that has not ended: the population up to the time it was
+written, ``pyhybrid.read_population(..., checkpoint=True)``) and prints, from
 its event table (physics.md section 8; every event's ``wall_time`` is the wall-clock time of
 its collision: the core and its Python wrapper) and its snapshots:
 
@@ -41,14 +43,18 @@ SIZE_EDGES = (0, 50, 100, 200, 300, 400, 500, 10**9)  # N_DEM bins [particles]
 
 def profile(path: str | Path, times: list[float], bins: int, after_yr: float) -> dict[str, Any]:
     """The tables of the module docstring as a dictionary (times in yr, walls in s)."""
-    rec = ph.read_population(path)
+    rec = ph.read_population(path, checkpoint=True)
     ev = rec.events
     t, wall = ev["time_yr"].to_numpy(), ev["wall_time"].to_numpy()
     steps = ev["steps"].to_numpy()
     n_dem = (ev["size_i"] + ev["size_j"]).to_numpy()
-    t_end = float(rec.snapshot_times_yr[-1]) if len(rec.snapshot_times_yr) else float(t.max())
+    if rec.is_checkpoint:  # its last events come after its last snapshot
+        t_end = rec.end_time_yr
+    else:
+        t_end = float(rec.snapshot_times_yr[-1]) if len(rec.snapshot_times_yr) else float(t.max())
     snap_t = np.asarray(rec.snapshot_times_yr)
-    out: dict[str, Any] = {"file": Path(path).name, "t_end_yr": t_end, "events": len(ev),
+    out: dict[str, Any] = {"file": Path(path).name, "checkpoint": rec.is_checkpoint,
+                           "t_end_yr": t_end, "events": len(ev),
                            "wall_s": float(wall.sum())}  # fmt: skip
     out["wall_to"] = [{"t_yr": x, "wall_s": float(wall[t <= x].sum())} for x in times]
     for row in out["wall_to"]:  # a time past the end of the run gives its end state
@@ -93,7 +99,8 @@ def profile(path: str | Path, times: list[float], bins: int, after_yr: float) ->
 
 
 def report(p: dict[str, Any]) -> str:
-    lines = [f"{p['file']}: {p['events']} events to {p['t_end_yr']:g} yr, "
+    kind = " (checkpoint: the run had not ended)" if p["checkpoint"] else ""
+    lines = [f"{p['file']}{kind}: {p['events']} events to {p['t_end_yr']:g} yr, "
              f"{p['wall_s']:.0f} s of collisions"]  # fmt: skip
     lines += ["", "t [yr] | wall to t [s] | <M> | N_A", "---|---|---|---"]
     lines += [f"{r['t_yr']:g} | {r['wall_s']:.0f} | {r['mean_size']:.1f} | "
@@ -125,7 +132,7 @@ def report(p: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    ap.add_argument("population", help="population file")
+    ap.add_argument("population", help="population file, or the checkpoint of a run")
     ap.add_argument("--times", type=float, nargs="+", default=[20, 40, 60, 80, 98],
                     help="wall time, <M> and N_A up to these simulated times [yr]")  # fmt: skip
     ap.add_argument("--bins", type=int, default=7, help="equal bins of simulated time")

@@ -355,6 +355,9 @@ class PopulationRecord:
         At every output time one row per agglomerate (population order): ``size``
         [particles] and the :data:`~pyhybrid.structure.SNAPSHOT_COLUMNS`; None for files of
         format version < 3.
+    is_checkpoint : bool
+        The file is the checkpoint of a run that has not ended (``<out>.ckpt``, read with
+        ``read_population(path, checkpoint=True)``): its end is the time of the checkpoint.
     """
 
     path: Path
@@ -366,6 +369,7 @@ class PopulationRecord:
     _outcome_flat: IntArray = field(repr=False)
     _outcome_offsets: IntArray = field(repr=False)
     snapshot_structure: list[pd.DataFrame] | None = field(default=None, repr=False)
+    is_checkpoint: bool = False
 
     @property
     def config(self) -> dict[str, Any]:
@@ -374,7 +378,7 @@ class PopulationRecord:
 
     @property
     def end_time_yr(self) -> float:
-        """Time the run ended [yr]."""
+        """Time the run ended [yr] (of a checkpoint: the time it was written)."""
         return float(self.attrs["time_yr"])
 
     def sizes_at(self, t_yr: float) -> IntArray:
@@ -422,29 +426,34 @@ class PopulationRecord:
         return float(s.sum() / s.size)
 
     def final_state(self) -> list[Agglomerate]:
-        """The agglomerates at the end of the run (bit-exact)."""
+        """The agglomerates at the end of the run (bit-exact; of a checkpoint: its state)."""
         with h5py.File(self.path, "r") as f:
-            return read_state(f["final"])
+            return read_state(f["state" if self.is_checkpoint else "final"])
 
 
-def read_population(path: str | Path) -> PopulationRecord:
+def read_population(path: str | Path, *, checkpoint: bool = False) -> PopulationRecord:
     """Read a population file written by :func:`pyhybrid.evolve`.
 
     Files of format version 1 (before the outcome classes) are read with the columns of
-    version 2 filled in (:func:`read_events`).
+    version 2 filled in (:func:`read_events`).  With ``checkpoint=True`` the checkpoint of
+    a run that has not ended (``<out>.ckpt``) is read too, as the population up to the time
+    it was written (a record with ``is_checkpoint`` True): to look at a long run while it
+    runs or after it was stopped.
 
     Raises
     ------
     ValueError
-        If the file is not a pyhybrid population file, or of a newer format version (the
-        message names it).
+        If the file is not a pyhybrid population file (nor, with ``checkpoint=True``, a
+        checkpoint), or of a newer format version (the message names it).
     """
     p = Path(path)
     with h5py.File(p, "r") as f:
         kind = attr_value(f.attrs.get("kind"))
-        if attr_value(f.attrs.get("format")) != FORMAT or kind != "population":
-            raise ValueError(f"{str(p)!r} is not a pyhybrid population file "
-                             f"(format {attr_value(f.attrs.get('format'))!r})")  # fmt: skip
+        kinds = ("population", "checkpoint") if checkpoint else ("population",)
+        if attr_value(f.attrs.get("format")) != FORMAT or kind not in kinds:
+            what = "population file or checkpoint" if checkpoint else "population file"
+            raise ValueError(f"{str(p)!r} is not a pyhybrid {what} (format "
+                             f"{attr_value(f.attrs.get('format'))!r}, kind {kind!r})")  # fmt: skip
         version = attr_value(f.attrs.get("format_version", 1))
         if not isinstance(version, int) or version > FORMAT_VERSION:
             raise ValueError(f"{str(p)!r} has format version {version!r}; this pyhybrid reads "
@@ -461,4 +470,5 @@ def read_population(path: str | Path) -> PopulationRecord:
         np.searchsorted(codes, df["outcome_class"].to_numpy(np.int64)), [CLASSES[c] for c in codes])
     tables = None if structure is None else [
         pd.DataFrame({"size": z, **rec}) for z, rec in zip(sizes, structure, strict=True)]
-    return PopulationRecord(p, attrs, df, initial, times / YEAR_TAU, sizes, flat, off, tables)
+    return PopulationRecord(p, attrs, df, initial, times / YEAR_TAU, sizes, flat, off, tables,
+                            is_checkpoint=kind == "checkpoint")  # fmt: skip

@@ -281,6 +281,31 @@ def test_resume_after_a_crash_is_bitwise(tmp_path):
         assert sum(int(a.attrs[f"n_{k}"]) for k in oc.CLASSES.values()) == a.attrs["n_events"]
 
 
+def test_reading_the_checkpoint_of_a_run_that_has_not_ended(tmp_path):
+    """The checkpoint a crashed run leaves is read, when asked for, as the population up to
+    then: its events are the first ones of the uninterrupted run, its sizes at its end are
+    those of its stored state, and a plain read refuses it by name."""
+    cfg = _config(checkpoint_every_collisions=4)
+    ref = tmp_path / "ref.h5"
+    ph.evolve(cfg, 1.0, 0, ref, backend=ClassBackend(), kernel=_kernel(cfg))
+    out = tmp_path / "run.h5"
+    with pytest.raises(RuntimeError, match="crash"):
+        ph.evolve(cfg, 1.0, 0, out, backend=ClassBackend(fail_at=23), kernel=_kernel(cfg))
+    ckpt = checkpoint_path(out)
+    with pytest.raises(ValueError, match="kind 'checkpoint'"):
+        ph.read_population(ckpt)
+    rec, full = ph.read_population(ckpt, checkpoint=True), ph.read_population(ref)
+    assert rec.is_checkpoint and not full.is_checkpoint
+    n = len(rec.events)
+    assert 0 < n < len(full.events)
+    assert rec.end_time_yr == pytest.approx(rec.events["time_yr"].iloc[-1])
+    for col in ("time_tau", "size_i", "size_j", "outcome_class"):
+        np.testing.assert_array_equal(rec.events[col], full.events[col].iloc[:n])
+    sizes = np.sort([len(a.positions) for a in rec.final_state()])
+    np.testing.assert_array_equal(rec.sizes_at(rec.end_time_yr), sizes)
+    np.testing.assert_array_equal(rec.sizes_at(rec.end_time_yr), full.sizes_at(rec.end_time_yr))
+
+
 def _make_version_1(path: Path) -> None:
     """Turn a population file into the layout of format version 1 (no class columns or
     counts)."""
