@@ -256,9 +256,9 @@ def test_classes_in_the_population_file(tmp_path):
     assert json.loads(names) == oc.CODES
 
 
-def test_resume_after_a_crash_is_bitwise(tmp_path):
-    """A run that crashes between checkpoints and is rerun gives the same file (new columns
-    and class counts included) as an uninterrupted one, timings aside."""
+def _crashed_run(tmp_path: Path) -> tuple[ph.KMCConfig, Path, Path]:
+    """The config, an uninterrupted run's file and the output path of the same run crashed
+    at its 23rd collision (a checkpoint every 4 left beside it)."""
     cfg = _config(checkpoint_every_collisions=4)
     ref = tmp_path / "ref.h5"
     ph.evolve(cfg, 1.0, 0, ref, backend=ClassBackend(), kernel=_kernel(cfg))
@@ -266,6 +266,13 @@ def test_resume_after_a_crash_is_bitwise(tmp_path):
     with pytest.raises(RuntimeError, match="crash"):
         ph.evolve(cfg, 1.0, 0, out, backend=ClassBackend(fail_at=23), kernel=_kernel(cfg))
     assert checkpoint_path(out).exists() and not out.exists()
+    return cfg, ref, out
+
+
+def test_resume_after_a_crash_is_bitwise(tmp_path):
+    """A run that crashes between checkpoints and is rerun gives the same file (new columns
+    and class counts included) as an uninterrupted one, timings aside."""
+    cfg, ref, out = _crashed_run(tmp_path)
     ph.evolve(cfg, 1.0, 0, out, backend=ClassBackend(), kernel=_kernel(cfg))
     with h5py.File(ref, "r") as a, h5py.File(out, "r") as b:
         assert int(b.attrs["resumes"]) == 1
@@ -285,12 +292,7 @@ def test_reading_the_checkpoint_of_a_run_that_has_not_ended(tmp_path):
     """The checkpoint a crashed run leaves is read, when asked for, as the population up to
     then: its events are the first ones of the uninterrupted run, its sizes at its end are
     those of its stored state, and a plain read refuses it by name."""
-    cfg = _config(checkpoint_every_collisions=4)
-    ref = tmp_path / "ref.h5"
-    ph.evolve(cfg, 1.0, 0, ref, backend=ClassBackend(), kernel=_kernel(cfg))
-    out = tmp_path / "run.h5"
-    with pytest.raises(RuntimeError, match="crash"):
-        ph.evolve(cfg, 1.0, 0, out, backend=ClassBackend(fail_at=23), kernel=_kernel(cfg))
+    _, ref, out = _crashed_run(tmp_path)
     ckpt = checkpoint_path(out)
     with pytest.raises(ValueError, match="kind 'checkpoint'"):
         ph.read_population(ckpt)
