@@ -56,6 +56,8 @@ def profile(path: str | Path, times: list[float], bins: int, after_yr: float) ->
     out: dict[str, Any] = {"file": Path(path).name, "checkpoint": rec.is_checkpoint,
                            "t_end_yr": t_end, "events": len(ev),
                            "wall_s": float(wall.sum())}  # fmt: skip
+    if rec.is_checkpoint:  # nothing is known past a checkpoint's time
+        times = [x for x in times if x <= t_end]
     out["wall_to"] = [{"t_yr": x, "wall_s": float(wall[t <= x].sum())} for x in times]
     for row in out["wall_to"]:  # a time past the end of the run gives its end state
         sizes = rec.sizes_at(min(max(row["t_yr"], 0.0), rec.end_time_yr))

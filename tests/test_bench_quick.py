@@ -377,6 +377,29 @@ def test_compare_builds_quick(capsys: pytest.CaptureFixture[str]) -> None:
         assert rows[0][2] == rows[1][2] and "digests: equal" in out
 
 
+def test_population_profile_of_a_checkpoint(tmp_path: Path) -> None:
+    """The checkpoint of a run that has not ended is profiled up to its time: every event
+    in the bins, no row past it."""
+    cfg = ph.KMCConfig(backend="merge", n_dimers=20, t_end_yr=4.0, charges=[1.0],
+                       populations=1)  # fmt: skip
+    pop = ph.Population.initial(20, 1.0, rng=ph.kmc.population_rng(cfg.seed, 1.0, 0),
+                                kernel=ph.kmc.make_kernel(cfg),
+                                backend=ph.kmc.make_backend(cfg))  # fmt: skip
+    for _ in range(12):
+        pop.step(np.inf)
+    ckpt = tmp_path / "pop.h5.ckpt"
+    ph.kmc._write_checkpoint(ckpt, pop, ph.kmc.provenance(cfg, 1.0, 0), 0.0, 0)
+    t_end = pop.time / ph.kmc.YEAR_TAU
+    mod = runpy.run_path(str(BENCH / "population_profile.py"), run_name="population_profile")
+    p = mod["profile"](ckpt, [t_end / 2, 2 * t_end], 3, 0.0)
+    assert p["checkpoint"] and p["t_end_yr"] == pytest.approx(t_end)
+    assert [r["t_yr"] for r in p["wall_to"]] == [t_end / 2]
+    assert sum(r["events"] for r in p["bins"]) == p["events"] == 12
+    assert p["wall_to"][0]["n_agglomerates"] == len(ph.read_population(ckpt, checkpoint=True)
+                                                    .sizes_at(t_end / 2))  # fmt: skip
+    assert "checkpoint" in mod["report"](p)
+
+
 def test_population_profile_adds_up(tmp_path: Path) -> None:
     """The tables of a small population's profile partition its events' wall time; its
     growth and top-ups agree with the final snapshot and with N doubling at each top-up."""
