@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import runpy
 import subprocess
@@ -257,7 +258,6 @@ def test_the_default_variants_are_the_kmc_defaults() -> None:
     """The variants the studies name as today's default are ContactParams() exactly: the
     population studies' ``fast_slider2`` and the collision studies' ``fast_default``; the
     damping of separated fragments (``fast_relax``) is an option on top of them."""
-    import dataclasses
 
     def fast(overrides: dict) -> ph.ContactParams:  # as the core gets them in fast mode
         return dataclasses.replace(ph.ContactParams(), **overrides).resolved("fast")
