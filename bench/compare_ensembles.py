@@ -54,7 +54,6 @@ import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +66,9 @@ from pyhybrid.analysis.asd import fit_exponential_tail, size_distribution
 from pyhybrid.analysis.structure import fractal_fits
 from pyhybrid.structure import structure_table
 from pyhybrid.workflow import charge_labels
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from job_pool import map_jobs  # noqa: E402
 
 #: Variant name -> (collision mode, ContactParams overrides).  ``paper`` is the reference;
 #: ``fast_slider2`` is fast mode with its defaults (the KMC default: switch gap,
@@ -178,10 +180,16 @@ def run_pool(job: Callable[[Any], tuple[Any, float]], todo: Sequence[Any], jobs:
     (``job`` returns its output and wall time [s])."""
     print(f"{len(todo)} {what} to run ({jobs} jobs)", flush=True)
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for k, (out, wall) in enumerate(pool.map(job, todo), 1):
-            print(f"  [{k}/{len(todo)}] {out}: {wall:.1f} s (elapsed "
-                  f"{time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+    done = 0
+
+    def report(index: int, result: tuple[Any, float]) -> None:
+        nonlocal done
+        done += 1
+        out, wall = result
+        print(f"  [{done}/{len(todo)}] {out}: {wall:.1f} s (elapsed "
+              f"{time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+
+    map_jobs(job, todo, jobs, report)
 
 
 def _variant_of(path: str) -> str:

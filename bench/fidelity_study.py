@@ -30,7 +30,6 @@ import math
 import platform
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,9 @@ import pyhybrid as ph
 from pyhybrid.config import parse_config
 from pyhybrid.errors import NoCollision
 from pyhybrid.outcomes import BOUNCING, MISS, STICKING, classify, touched_flag
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from job_pool import map_jobs  # noqa: E402
 
 #: kmc-config overrides of each reading (baseline: the project defaults)
 READINGS: dict[str, dict[str, Any]] = {
@@ -144,10 +146,9 @@ def growth(args: argparse.Namespace) -> dict[str, Any]:
         for r in args.readings for q in args.charges for i in range(args.populations)
     ]  # fmt: skip
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for k, out in enumerate(pool.map(run_population, jobs)):
-            print(f"  [{k + 1}/{len(jobs)}] {out} ({time.perf_counter() - t0:.0f} s)",
-                  flush=True)  # fmt: skip
+    map_jobs(run_population, jobs, args.jobs,
+             lambda k, out: print(f"  [{k + 1}/{len(jobs)}] {out} "
+                                  f"({time.perf_counter() - t0:.0f} s)", flush=True))  # fmt: skip
     grid = np.linspace(args.t_end / 20, args.t_end, 20)
     rng = np.random.default_rng(args.seed)
     table: dict[str, Any] = {}
@@ -229,8 +230,7 @@ def outcome_map(args: argparse.Namespace) -> dict[str, Any]:
     jobs = [(r, q, v, args.draws, args.seed + 1000 * k)
             for r in readings for k, (q, v) in enumerate(
                 (q, v) for q in args.charges for v in args.speeds)]  # fmt: skip
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        cells = list(pool.map(map_cell, jobs))
+    cells = map_jobs(map_cell, jobs, args.jobs)
     return {"cells": cells}
 
 
