@@ -12,10 +12,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 import pyhybrid as ph
+from pyhybrid.config import parse_config
 
-BENCH = Path(__file__).resolve().parent.parent / "bench"
+ROOT = Path(__file__).resolve().parent.parent
+BENCH = ROOT / "bench"
 
 
 def _run(script: str, *args: str) -> None:
@@ -267,8 +270,12 @@ def test_the_default_variants_are_the_kmc_defaults() -> None:
     assert mode == "fast" and fast(overrides) == ph.ContactParams().resolved("fast")
     assert fast(ens["VARIANTS"]["fast_relax"][1]) == fast({"fast_relax_rate": 1.0})
     eq = runpy.run_path(str(BENCH / "equivalence.py"), run_name="equivalence")
-    assert eq["all_modes"]()["fast_default"] == ("fast", ph.ContactParams())
     assert eq["all_modes"]()["fast_relax"][1] == ph.ContactParams(fast_relax_rate=1.0)
+    # and they are what the shipped configs run (make reproduce, the paper's full run)
+    default = eq["all_modes"]()["fast_default"]
+    for name in ("config.yaml", "paper.yaml"):
+        shipped = parse_config(yaml.safe_load((ROOT / "config" / name).read_text())["kmc"])
+        assert (shipped.collision_mode, shipped.contact) == default, name
 
 
 def test_compare_ensembles_reference_must_differ_from_the_variants(tmp_path: Path) -> None:
@@ -385,8 +392,10 @@ def test_population_profile_of_a_checkpoint(tmp_path: Path) -> None:
     pop = ph.Population.initial(20, 1.0, rng=ph.kmc.population_rng(cfg.seed, 1.0, 0),
                                 kernel=ph.kmc.make_kernel(cfg),
                                 backend=ph.kmc.make_backend(cfg))  # fmt: skip
+    n_after = [(0.0, pop.n_agglomerates)]  # (time [yr], N_A) after each event, live
     for _ in range(12):
         pop.step(np.inf)
+        n_after.append((pop.time / ph.kmc.YEAR_TAU, pop.n_agglomerates))
     ckpt = tmp_path / "pop.h5.ckpt"
     ph.kmc._write_checkpoint(ckpt, pop, ph.kmc.provenance(cfg, 1.0, 0), 0.0, 0)
     t_end = pop.time / ph.kmc.YEAR_TAU
@@ -395,8 +404,8 @@ def test_population_profile_of_a_checkpoint(tmp_path: Path) -> None:
     assert p["checkpoint"] and p["t_end_yr"] == pytest.approx(t_end)
     assert [r["t_yr"] for r in p["wall_to"]] == [t_end / 2]
     assert sum(r["events"] for r in p["bins"]) == p["events"] == 12
-    assert p["wall_to"][0]["n_agglomerates"] == len(ph.read_population(ckpt, checkpoint=True)
-                                                    .sizes_at(t_end / 2))  # fmt: skip
+    assert p["wall_to"][0]["n_agglomerates"] == [n for t, n in n_after if t <= t_end / 2][-1]
+    assert n_after[-1][1] < n_after[0][1]  # merges happened: the check can tell times apart
     assert "checkpoint" in mod["report"](p)
 
 
