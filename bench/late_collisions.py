@@ -78,6 +78,56 @@ def state_index(n_fragments: float, t_max: float, min_gap: float, temperature: f
     return 4 * heat + where
 
 
+@dataclasses.dataclass
+class HeatCounts:
+    """How the touching collisions stay hot after their first contact, from their trace
+    rows (T_max, the largest particle kinetic energy in a fragment's co-moving, co-rotating
+    frame, sections 6-7):
+
+    * ``hot_time`` [tau]: the time with T_max at or above the freezing temperature T_f
+      (each row stands for the time since the previous one);
+    * ``ring_down_time`` [tau]: what the vibrations of the slowest contact mode would need
+      to fall from each collision's peak T_max to T_f, ln(T_peak / T_f) / (2 rate) with the
+      rate of :meth:`pyhybrid.ContactParams.decay_rates` at the static overlap.  A hot time
+      far beyond it is motion of whole parts (slow swinging, rolling, restructuring), not
+      the ring-down of contacts;
+    * windows of ``temperature_window`` after the first contact: ``hot_windows`` with their
+      largest T_max >= T_f, of them ``rising_windows`` above the previous window's and
+      ``very_hot_windows`` at or above 10 T_f."""
+
+    touching: int = 0
+    hot_time: float = 0.0
+    ring_down_time: float = 0.0
+    hot_windows: int = 0
+    rising_windows: int = 0
+    very_hot_windows: int = 0
+
+    def add(self, t: np.ndarray, t_max: np.ndarray, first_contact: float, t_f: float,
+            window: float, ring_rate: float) -> None:  # fmt: skip
+        """Count one collision's rows (times ``t`` [tau], ``t_max``); nothing if it never
+        touched."""
+        if not np.isfinite(first_contact):
+            return
+        after = t >= first_contact
+        if not after.any():
+            return
+        self.touching += 1
+        dt = np.diff(t, prepend=first_contact)
+        hot = after & ~(t_max < t_f)  # NaN counts as hot
+        self.hot_time += float(dt[hot].sum())
+        peak = float(np.nanmax(t_max[after]))
+        self.ring_down_time += max(np.log(peak / t_f), 0.0) / (2.0 * ring_rate)
+        ta, tm = t[after], t_max[after]
+        index = ((ta - first_contact) // window).astype(int)
+        largest = np.full(index.max() + 1, np.nan)
+        np.fmax.at(largest, index, tm)
+        for prev, cur in zip(largest[:-1], largest[1:], strict=True):
+            if np.isfinite(prev) and cur >= t_f:
+                self.hot_windows += 1
+                self.rising_windows += bool(cur > prev)
+                self.very_hot_windows += bool(cur >= 10.0 * t_f)
+
+
 def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
             contact: ph.ContactParams, mode: str, cross_section_extent: str, seed: int,
             trace_every: int, end_factor: float | None) -> dict[str, Any]:  # fmt: skip
@@ -91,6 +141,8 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
     # particle pairs (N^2 and n_quiet^2 per step: the all-pairs Coulomb work)
     work = np.zeros((len(STATES), 4))
     ran = resolved = changed = late_contact = 0
+    heat = HeatCounts()
+    ring_rate = min(contact.decay_rates(ph.static_overlap(aggs[0].q)).values())
     examples: list[str] = []
     for c, (i, j, v) in enumerate(pairs):
         try:
@@ -113,6 +165,8 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
             states[k] += trace_every
             work[k] += trace_every * np.array([n, n - hot, n * n, (n - hot) ** 2])
         late_contact += bool(s["first_contact_time"] > s["recede_time"])
+        heat.add(rows.t.to_numpy(), rows.T_max.to_numpy(), float(s["first_contact_time"]),
+                 contact.temperature, contact.temperature_window, ring_rate)  # fmt: skip
         if longer is not None:
             again = longer.run(aggs[i], aggs[j], v, np.random.default_rng([seed, c]))
             a = sorted((f.size for f in res.fragments), reverse=True)
@@ -126,7 +180,8 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
             "quiet_share_traced": {name: {"particles": w[1] / w[0] if w[0] else None,
                                           "pairs": w[3] / w[2] if w[2] else None}
                                    for name, w in zip(STATES, work, strict=True)},
-            "contact_after_t_r": late_contact,
+            "contact_after_t_r": late_contact, "heat": dataclasses.asdict(heat),
+            "slowest_contact_decay_rate": ring_rate,
             "end_factor": end_factor, "outcomes_changed": changed if end_factor else None,
             "changed_examples": examples}  # fmt: skip
 
@@ -172,6 +227,16 @@ def main(argv: list[str] | None = None) -> int:
     _table(f"state at the trace rows (freezing temperature {config.contact.temperature:g}, "
            f"switch gap {config.contact.switch_gap:g} d)", out["state_steps_traced"],
            out["quiet_share_traced"])  # fmt: skip
+    h = out["heat"]
+    if h["touching"]:
+        print(f"\nafter the first contact ({h['touching']} touching collisions): hot "
+              f"{h['hot_time'] / h['touching']:.2f} tau per collision, where the slowest "
+              f"contact mode ({out['slowest_contact_decay_rate']:.1f} / tau) would ring "
+              f"down from the peak T_max in {h['ring_down_time'] / h['touching']:.2f} tau; "
+              f"of the hot {config.contact.temperature_window:g}-tau windows "
+              f"{100 * h['rising_windows'] / max(h['hot_windows'], 1):.0f} % hotter than the "
+              f"one before, {100 * h['very_hot_windows'] / max(h['hot_windows'], 1):.0f} % at "
+              f"10 x the freezing temperature or more")  # fmt: skip
     if args.end_factor:
         print(f"\nend_factor {args.end_factor:g} against {config.contact.end_factor:g}: "
               f"{out['outcomes_changed']} of {out['ran_dem']} outcomes changed")

@@ -149,7 +149,9 @@ def add_source_arguments(ap: argparse.ArgumentParser, collisions: int, seed: int
     """The arguments that say which collisions are replayed (this script and
     bench/late_collisions.py): a population file or --generate N T_YR (--quick: 12 dimers to
     2 yr, 4 collisions), how many pairs among which sizes, their seed, and --json."""
-    ap.add_argument("population", nargs="?", help="population file (final state replayed)")
+    ap.add_argument("population", nargs="?",
+                    help="population file (its final state is replayed), or the checkpoint "
+                         "(.ckpt) of a running or stopped run (its state then)")  # fmt: skip
     ap.add_argument(
         "--generate",
         nargs=2,
@@ -197,7 +199,7 @@ def load_source(ap: argparse.ArgumentParser, args: argparse.Namespace) -> Source
         path = Path(args.population) if args.population else generate(
             int(args.generate[0]), args.generate[1], args.charge, args.seed,
             Path(tmp) / "pop.h5")  # fmt: skip
-        rec = ph.read_population(path)
+        rec = ph.read_population(path, checkpoint=path.name.endswith(".ckpt"))
         config = parse_config(rec.config)
         aggs = rec.final_state()
     if len(aggs) < 2:

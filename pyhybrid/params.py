@@ -304,6 +304,18 @@ class ContactParams:
         return {mode: c / (2.0 * math.sqrt(k * m))
                 for mode, (m, c, k) in self._linear_modes(overlap).items()}  # fmt: skip
 
+    def decay_rates(self, overlap: float) -> dict[str, float]:
+        """Amplitude decay rate -Re lambda [1/tau] of the slower root of every linearised
+        contact mode (:meth:`damping_ratios`; lambda as in :meth:`midpoint_decay_errors`):
+        how fast the vibrations of a contact ring down.  With Table 1 at the static overlap
+        of q = 1: normal 7.9 (underdamped, c / 2m), sliding 87.1, rolling 20.6, torsion
+        150.0; kinetic energy decays at twice these."""
+        out = {}
+        for mode, (m, c, k) in self._linear_modes(overlap).items():
+            disc = complex(c * c - 4.0 * m * k) ** 0.5
+            out[mode] = min(-((-c + disc) / (2.0 * m)).real, -((-c - disc) / (2.0 * m)).real)
+        return out
+
     def midpoint_decay_errors(self, dt: float, overlap: float) -> dict[str, float]:
         """Relative error of the explicit midpoint step (physics.md section 5) in the decay
         rate of every linearised contact mode (:meth:`damping_ratios`), at step ``dt`` [tau].

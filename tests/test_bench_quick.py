@@ -197,6 +197,10 @@ def test_late_collisions_quick(tmp_path: Path) -> None:
     traced = sum(rec["state_steps_traced"].values())
     assert traced % 8 == 0 and 0 < traced <= rec["resolved_steps"]
     assert 0 <= rec["outcomes_changed"] <= rec["ran_dem"]
+    heat = rec["heat"]
+    assert 0 < heat["touching"] <= rec["ran_dem"] and heat["hot_time"] > 0
+    assert 0 <= heat["very_hot_windows"] <= heat["hot_windows"]
+    assert 0 <= heat["rising_windows"] <= heat["hot_windows"]
     # quiet rows have every particle in quiet fragments, one hot fragment none
     for state, share in rec["quiet_share_traced"].items():
         if rec["state_steps_traced"][state] == 0:
@@ -229,6 +233,27 @@ def test_equivalence_on_a_population_quick(tmp_path: Path) -> None:
     twice = json.loads(both.read_text())["paper_vs_fast_default"]
     assert twice["all"]["collisions"] == 2 * n
     assert twice["all"]["agreement"] == rec["paper_vs_fast_default"]["all"]["agreement"]
+
+
+def test_late_collisions_heat_counts() -> None:
+    """HeatCounts on series with known answers: an exponential cooling from 10 T_f is hot
+    to the end, rings down as ln(10) / (2 rate) says and never rises; a warming one rises in
+    every window; a collision that never touched counts nothing."""
+    mod = runpy.run_path(str(BENCH / "late_collisions.py"), run_name="late_collisions")
+    t = 0.01 * np.arange(200)  # 10 windows of 0.2; the first has no window before it
+    cooling = mod["HeatCounts"]()
+    cooling.add(t + 5.0, 1e-2 * np.exp(-t), 5.0, 1e-3, 0.2, 4.0)
+    assert cooling.touching == 1 and cooling.hot_time == pytest.approx(1.99)
+    assert cooling.ring_down_time == pytest.approx(np.log(10.0) / 8.0)
+    assert cooling.hot_windows == 9 and cooling.rising_windows == 0
+    assert cooling.very_hot_windows == 0  # only the first window reaches 10 T_f
+    warming = mod["HeatCounts"]()
+    warming.add(t, 1e-3 * (1.0 + 10.0 * t), 0.0, 1e-3, 0.2, 4.0)
+    assert warming.hot_windows == warming.rising_windows == 9
+    assert warming.very_hot_windows == 6  # 10 T_f from t = 0.9: windows 4-9
+    never = mod["HeatCounts"]()
+    never.add(t, np.ones_like(t), float("nan"), 1e-3, 0.2, 4.0)
+    assert never == mod["HeatCounts"]()
 
 
 def test_late_collisions_state_classes() -> None:
@@ -407,6 +432,11 @@ def test_population_profile_of_a_checkpoint(tmp_path: Path) -> None:
     assert p["wall_to"][0]["n_agglomerates"] == [n for t, n in n_after if t <= t_end / 2][-1]
     assert n_after[-1][1] < n_after[0][1]  # merges happened: the check can tell times apart
     assert "checkpoint" in mod["report"](p)
+    # the replays draw their pairs from a checkpoint's state too
+    _run("replay_collisions.py", str(ckpt), "--collisions", "2", "--modes", "fast", "--json",
+         str(tmp_path / "replay.json"))  # fmt: skip
+    drawn = json.loads((tmp_path / "replay.json").read_text())["population"]
+    assert drawn["t_yr"] == pytest.approx(t_end) and drawn["agglomerates"] == n_after[-1][1]
 
 
 def test_population_profile_adds_up(tmp_path: Path) -> None:

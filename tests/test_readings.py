@@ -196,6 +196,30 @@ def test_damping_ratios_of_table_1() -> None:
         ph.ContactParams().damping_ratios(0.0)
 
 
+@pytest.mark.parametrize("mode", ["sliding", "rolling", "torsion", "normal"])
+def test_decay_rates_are_the_late_ring_down_of_each_mode(mode: str) -> None:
+    """ContactParams.decay_rates against m x'' + c x' + k x = 0 integrated by scipy from
+    rest at x = 1: late in the ring-down the energy (m v^2 + k x^2) / 2 falls at twice the
+    rate, over one whole period when the mode is underdamped (exactly), after the fast root
+    has died out when it is overdamped."""
+    params = ph.ContactParams()
+    rate = params.decay_rates(ph.static_overlap(1.0))[mode]
+    m, c, k = params._linear_modes(ph.static_overlap(1.0))[mode]
+    omega2 = k / m - (c / (2.0 * m)) ** 2
+    span = 2.0 * math.pi / math.sqrt(omega2) if omega2 > 0 else 2.0 / rate
+    t1 = 10.0 / rate
+    sol = integrate.solve_ivp(lambda t, u: [u[1], -(c * u[1] + k * u[0]) / m],
+                              (0.0, t1 + span), [1.0, 0.0], method="DOP853", rtol=1e-12,
+                              atol=1e-30, dense_output=True)  # atol far below x (> 1e-16)
+
+    def energy(t: float) -> float:
+        x, v = sol.sol(t)
+        return 0.5 * (m * v * v + k * x * x)
+
+    measured = -math.log(energy(t1 + span) / energy(t1)) / span / 2.0
+    assert measured == pytest.approx(rate, rel=0.01)
+
+
 def _midpoint_decay_rate(m: float, c: float, k: float, lam: complex, dt: float) -> float:
     """Decay rate [1/tau] of m x'' + c x' + k x = 0 stepped with the explicit midpoint
     method (physics.md section 5), started on the mode of root ``lam``."""
