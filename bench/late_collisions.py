@@ -85,7 +85,7 @@ class HeatCounts:
     frame, sections 6-7):
 
     * ``hot_time`` [tau]: the time with T_max at or above the freezing temperature T_f
-      (each row stands for the time since the previous one);
+      (each row stands for its trace_every steps of its step dt);
     * ``ring_down_time`` [tau]: what the vibrations of the slowest contact mode would need
       to fall from each collision's peak T_max to T_f, ln(T_peak / T_f) / (2 rate) with the
       rate of :meth:`pyhybrid.ContactParams.decay_rates` at the static overlap.  A hot time
@@ -102,22 +102,21 @@ class HeatCounts:
     rising_windows: int = 0
     very_hot_windows: int = 0
 
-    def add(self, t: np.ndarray, t_max: np.ndarray, first_contact: float, t_f: float,
-            window: float, ring_rate: float) -> None:  # fmt: skip
-        """Count one collision's rows (times ``t`` [tau], ``t_max``); nothing if it never
-        touched."""
+    def add(self, t: np.ndarray, t_max: np.ndarray, row_time: np.ndarray, first_contact: float,
+            t_f: float, window: float, ring_rate: float) -> None:  # fmt: skip
+        """Count one collision's rows (times ``t`` [tau], ``t_max``, the time ``row_time``
+        [tau] each stands for); nothing if it never touched."""
         if not np.isfinite(first_contact):
             return
         after = t >= first_contact
         if not after.any():
             return
         self.touching += 1
-        dt = np.diff(t, prepend=first_contact)
-        hot = after & ~(t_max < t_f)  # NaN counts as hot
-        self.hot_time += float(dt[hot].sum())
-        peak = float(np.nanmax(t_max[after]))
-        self.ring_down_time += max(np.log(peak / t_f), 0.0) / (2.0 * ring_rate)
         ta, tm = t[after], t_max[after]
+        hot = ~(tm < t_f)  # NaN counts as hot
+        self.hot_time += float(row_time[after][hot].sum())
+        peak = float(np.nanmax(tm))
+        self.ring_down_time += max(np.log(peak / t_f), 0.0) / (2.0 * ring_rate)
         index = ((ta - first_contact) // window).astype(int)
         largest = np.full(index.max() + 1, np.nan)
         np.fmax.at(largest, index, tm)
@@ -165,8 +164,9 @@ def analyse(aggs: list[ph.Agglomerate], pairs: list[tuple[int, int, float]],
             states[k] += trace_every
             work[k] += trace_every * np.array([n, n - hot, n * n, (n - hot) ** 2])
         late_contact += bool(s["first_contact_time"] > s["recede_time"])
-        heat.add(rows.t.to_numpy(), rows.T_max.to_numpy(), float(s["first_contact_time"]),
-                 contact.temperature, contact.temperature_window, ring_rate)  # fmt: skip
+        heat.add(rows.t.to_numpy(), rows.T_max.to_numpy(), trace_every * rows.dt.to_numpy(),
+                 float(s["first_contact_time"]), contact.temperature,
+                 contact.temperature_window, ring_rate)  # fmt: skip
         if longer is not None:
             again = longer.run(aggs[i], aggs[j], v, np.random.default_rng([seed, c]))
             a = sorted((f.size for f in res.fragments), reverse=True)

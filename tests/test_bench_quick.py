@@ -242,17 +242,18 @@ def test_late_collisions_heat_counts() -> None:
     mod = runpy.run_path(str(BENCH / "late_collisions.py"), run_name="late_collisions")
     t = 0.01 * np.arange(200)  # 10 windows of 0.2; the first has no window before it
     cooling = mod["HeatCounts"]()
-    cooling.add(t + 5.0, 1e-2 * np.exp(-t), 5.0, 1e-3, 0.2, 4.0)
-    assert cooling.touching == 1 and cooling.hot_time == pytest.approx(1.99)
+    rows = np.full_like(t, 0.01)  # each row stands for 0.01 tau
+    cooling.add(t + 5.0, 1e-2 * np.exp(-t), rows, 5.0, 1e-3, 0.2, 4.0)
+    assert cooling.touching == 1 and cooling.hot_time == pytest.approx(2.0)
     assert cooling.ring_down_time == pytest.approx(np.log(10.0) / 8.0)
     assert cooling.hot_windows == 9 and cooling.rising_windows == 0
     assert cooling.very_hot_windows == 0  # only the first window reaches 10 T_f
     warming = mod["HeatCounts"]()
-    warming.add(t, 1e-3 * (1.0 + 10.0 * t), 0.0, 1e-3, 0.2, 4.0)
+    warming.add(t, 1e-3 * (1.0 + 10.0 * t), rows, 0.0, 1e-3, 0.2, 4.0)
     assert warming.hot_windows == warming.rising_windows == 9
     assert warming.very_hot_windows == 6  # 10 T_f from t = 0.9: windows 4-9
     never = mod["HeatCounts"]()
-    never.add(t, np.ones_like(t), float("nan"), 1e-3, 0.2, 4.0)
+    never.add(t, np.ones_like(t), rows, float("nan"), 1e-3, 0.2, 4.0)
     assert never == mod["HeatCounts"]()
 
 
