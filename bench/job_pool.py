@@ -133,7 +133,9 @@ def map_jobs(fn: Callable[[Any], Any], items: Sequence[Any], n_jobs: int,
                     if on_result is not None:
                         on_result(index, value)
                 elif failure is None:
-                    failure = f"job {index} ({items[index]!r}) failed:\n{value}"
+                    what = repr(items[index])
+                    what = what if len(what) <= 200 else what[:200] + "..."
+                    failure = f"job {index} ({what}) failed:\n{value}"
         if failure is not None:
             raise JobFailed(failure)
         return [results[i] for i in range(len(items))]
