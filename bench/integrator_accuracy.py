@@ -73,9 +73,8 @@ def decay_errors(dt: float, overlap: float) -> dict[str, dict[str, float]]:
     p = ph.ContactParams()
     mid, ver = p.midpoint_decay_errors(dt, overlap), p.verlet_decay_errors(dt, overlap)
     out = {}
-    for mode, (m, c, k) in p._linear_modes(overlap).items():
-        disc = complex(c * c - 4.0 * m * k) ** 0.5
-        exact = [float(c - disc.real) / (2.0 * m), float(c + disc.real) / (2.0 * m)]
+    for mode, roots in p._mode_roots(overlap).items():
+        exact = sorted(float(-lam.real) for lam in roots)
         out[mode] = {"exact": exact, "midpoint": mid[mode], "verlet": ver[mode]}
     return out
 

@@ -82,7 +82,7 @@ def state_index(n_fragments: float, t_max: float, min_gap: float, temperature: f
 class HeatCounts:
     """How the touching collisions stay hot after their first contact, from their trace
     rows (T_max, the largest particle kinetic energy in a fragment's co-moving, co-rotating
-    frame, sections 6-7):
+    frame, physics.md sections 6-7):
 
     * ``hot_time`` [tau]: the time with T_max at or above the freezing temperature T_f
       (each row stands for its trace_every steps of its step dt);

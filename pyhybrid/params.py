@@ -304,17 +304,23 @@ class ContactParams:
         return {mode: c / (2.0 * math.sqrt(k * m))
                 for mode, (m, c, k) in self._linear_modes(overlap).items()}  # fmt: skip
 
-    def decay_rates(self, overlap: float) -> dict[str, float]:
-        """Amplitude decay rate -Re lambda [1/tau] of the slower root of every linearised
-        contact mode (:meth:`damping_ratios`; lambda as in :meth:`midpoint_decay_errors`):
-        how fast the vibrations of a contact ring down.  With Table 1 at the static overlap
-        of q = 1: normal 7.9 (underdamped, c / 2m), sliding 87.1, rolling 20.6, torsion
-        150.0; kinetic energy decays at twice these."""
+    def _mode_roots(self, overlap: float) -> dict[str, tuple[complex, complex]]:
+        """Per linearised mode (:meth:`_linear_modes`), the roots lambda = (-c +- sqrt(c^2
+        - 4 m k)) / (2 m) of m x'' + c x' + k x = 0 [1/tau]."""
         out = {}
         for mode, (m, c, k) in self._linear_modes(overlap).items():
             disc = complex(c * c - 4.0 * m * k) ** 0.5
-            out[mode] = min(-((-c + disc) / (2.0 * m)).real, -((-c - disc) / (2.0 * m)).real)
+            out[mode] = ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m))
         return out
+
+    def decay_rates(self, overlap: float) -> dict[str, float]:
+        """Amplitude decay rate -Re lambda [1/tau] of the slower root of every linearised
+        contact mode of physics.md sections 2-3 (:meth:`damping_ratios`): how fast the
+        vibrations of a contact ring down.  With Table 1 at the static overlap of q = 1:
+        normal 7.9 (underdamped, c / 2m), sliding 87.1, rolling 20.6, torsion 150.0;
+        kinetic energy decays at twice these."""
+        return {mode: min(-lam.real for lam in roots)
+                for mode, roots in self._mode_roots(overlap).items()}  # fmt: skip
 
     def midpoint_decay_errors(self, dt: float, overlap: float) -> dict[str, float]:
         """Relative error of the explicit midpoint step (physics.md section 5) in the decay
@@ -358,10 +364,9 @@ class ContactParams:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0, got {dt!r}")
         out = {}
-        for mode, (m, c, k) in self._linear_modes(overlap).items():
-            disc = complex(c * c - 4.0 * m * k) ** 0.5
+        for mode, roots in self._mode_roots(overlap).items():
             errors = [-math.log(amplification(mode, lam)) / dt / -lam.real - 1.0
-                      for lam in ((-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m))]  # fmt: skip
+                      for lam in roots]  # fmt: skip
             out[mode] = max(errors, key=abs)
         return out
 
